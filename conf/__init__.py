@@ -1,0 +1,1 @@
+"""Hydra configuration groups of sim2real, shipped as package data (``sim2real.conf``)."""

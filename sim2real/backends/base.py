@@ -1,0 +1,52 @@
+"""What every robot backend (simulator, digital twin, real robot through rosbridge) provides."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+from sim2real.sensing.scan import Pose2D, Scan
+
+
+@dataclass(frozen=True)
+class MoveOutcome:
+    """The result of one iteration (or of a reset) as the robot reports it.
+
+    Attributes:
+        scan: the first scan taken after the move finished (laser frame).
+        estimated_pose: the robot's own localisation estimate, map frame.
+        robot_s: robot-clock seconds the iteration took (planning + travel + settling + sensing).
+        reached: whether the robot reached the goal.
+        message: why not, when it did not (empty otherwise).
+        true_pose: ground-truth pose, map frame (simulators only; None on a real robot).
+        true_visible: ground-truth number of enemies the LiDAR sees (simulators only; None on a real robot).
+    """
+
+    scan: Scan
+    estimated_pose: Pose2D
+    robot_s: float
+    reached: bool = True
+    message: str = ""
+    true_pose: Pose2D | None = None
+    true_visible: int | None = None
+
+
+class Backend(Protocol):
+    """A robot that can be sent to a goal pose and reports a scan and its pose afterwards."""
+
+    #: robot-clock seconds per wall second (a simulator faster than real time has > 1; a real robot 1).
+    real_time_factor: float
+    #: True when ``robot_s`` is measured on a wall clock (a real robot) rather than modelled.
+    measures_time: bool
+
+    def reset(self, start: Pose2D, seed: int | None = None) -> MoveOutcome:
+        """Put the robot at ``start`` (a real robot drives there) and report the first scan and pose."""
+        ...
+
+    def move_to(self, goal: Pose2D) -> MoveOutcome:
+        """Send the robot to ``goal`` (map frame), wait until it is there or has given up, then sense."""
+        ...
+
+    def close(self) -> None:
+        """Release connections; cancel anything still running."""
+        ...

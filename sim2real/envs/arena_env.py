@@ -1,0 +1,149 @@
+"""The paper's decision problem as a Gymnasium environment, ``sim2real/Arena-v0``."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from sim2real.backends.base import Backend, MoveOutcome
+from sim2real.backends.factory import make_backend
+from sim2real.config.presets import build_params, preset
+from sim2real.sensing.detection import Detection, DetectionParams, detect_enemies
+from sim2real.sensing.scan import Pose2D
+from sim2real.world.arena import ArenaError
+from sim2real.world.build import ArenaParams, World, make_world, world_params
+from sim2real.world.case import Case
+from sim2real.world.grid import MOVES
+
+PAD = -1.0  #: value of an empty enemy slot in the observation
+
+
+class ArenaEnv(gym.Env):
+    """A robot chooses one of four neighbouring grid cells per iteration and is rewarded for seeing n enemies.
+
+    ## Observation (Box, float32, map frame, metres)
+    | index | meaning |
+    |---|---|
+    | 0, 1 | estimated robot x, y (the robot's own localisation) |
+    | 2 .. 2k+1 | detected enemy centres x, y, sorted by x; empty slots hold -1 |
+    | 2k+2 | N_E, enemies detected (clipped at k slots) |
+
+    ## Actions (Discrete(4))
+    0 east (+x), 1 north (+y), 2 west (-x), 3 south (-y): the goal is the neighbouring cell's centre. A goal that
+    is blocked or off the field leaves the robot where it is (``info["reached"]`` False, ``info["message"]`` why).
+
+    ## Reward
+    1 when N_E equals the case's target n, else 0 (the paper's eq. 1), after every move.
+
+    ## Episode end
+    Truncated after ``episode_length`` iterations (10, as in the paper); never terminated early.
+
+    ## Info
+    ``true_x``, ``true_y`` (ground truth, NaN on a real robot), ``true_visible`` (-1 when unknown), ``robot_s``
+    (robot-clock seconds of the iteration), ``exec_s`` (= robot_s / real_time_factor, or measured), ``reached``,
+    ``message``, ``cell`` (row, col of the commanded cell).
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        case: str | Mapping[str, Any] | Case = "1v2",
+        arena: str | Mapping[str, Any] | ArenaParams = "icra2019",
+        backend: str | Mapping[str, Any] = "sim",
+        detection: str | Mapping[str, Any] | DetectionParams = "default",
+        detection_slots: int = 3,
+        episode_length: int | None = None,
+        backend_instance: Backend | None = None,
+    ) -> None:
+        arena_params, case_params = world_params(arena, case)
+        if episode_length is not None:
+            case_params = build_params(Case, {**vars(case_params), "episode_length": episode_length}, "case")
+        self.world: World = make_world(arena_params, case_params)
+        values = preset("detection", detection) if isinstance(detection, str) else detection
+        self.detection_params = build_params(DetectionParams, values, "detection")
+        backend_values = preset("backend", backend) if isinstance(backend, str) else backend
+        self.backend, self.backend_params = make_backend(
+            backend_values, self.world, self.detection_params, backend_instance
+        )
+        self.lidar = self.backend_params.lidar
+        if detection_slots < max(1, case_params.target):
+            raise ArenaError(
+                f"detection_slots = {detection_slots} must be at least case.target = {case_params.target}"
+            )
+        self.slots = detection_slots
+        b = self.world.arena.bounds
+        low = np.array([b.x_min - 1, b.y_min - 1] + [PAD] * 2 * self.slots + [0], dtype=np.float32)
+        high = np.array(
+            [b.x_max + 1, b.y_max + 1] + [max(b.x_max, b.y_max) + 1] * 2 * self.slots + [self.slots],
+            dtype=np.float32,
+        )
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.action_space = spaces.Discrete(len(MOVES))
+        self._cell = self.world.grid.cell_of(*case_params.start)
+        self._t = 0
+
+    @property
+    def episode_length(self) -> int:
+        return self.world.case.episode_length
+
+    @property
+    def target(self) -> int:
+        return self.world.case.target
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        self._t = 0
+        self._cell = self.world.grid.cell_of(*self.world.case.start)
+        outcome = self.backend.reset(self.world.case.start_pose, seed=int(self.np_random.integers(2**63 - 1)))
+        obs, _, info = self._observe(outcome)
+        return obs, info
+
+    def step(self, action: int):
+        if not self.action_space.contains(action):
+            raise ValueError(f"action {action!r} is not in {self.action_space}")
+        goal_cell = self.world.grid.neighbour(self._cell, int(action))
+        gx, gy = self.world.grid.centre(goal_cell)
+        outcome = self.backend.move_to(Pose2D(gx, gy, 0.0))
+        if outcome.reached:
+            self._cell = goal_cell
+        self._t += 1
+        obs, n_detected, info = self._observe(outcome)
+        reward = float(n_detected == self.target)
+        return obs, reward, False, self._t >= self.episode_length, info
+
+    def close(self) -> None:
+        self.backend.close()
+
+    def detect(self, outcome: MoveOutcome) -> Detection:
+        """Run the paper's enemy detection on what the robot reported."""
+        return detect_enemies(
+            outcome.scan, outcome.estimated_pose, self.world.arena, self.lidar, self.detection_params
+        )
+
+    def _observe(self, outcome: MoveOutcome) -> tuple[np.ndarray, int, dict[str, Any]]:
+        detection = self.detect(outcome)
+        n_detected = min(detection.count, self.slots)
+        slots = np.full((self.slots, 2), PAD)
+        if detection.count:
+            order = np.argsort(detection.positions[:, 0], kind="stable")[: self.slots]
+            slots[: order.size] = detection.positions[order]
+        pose = outcome.estimated_pose
+        obs = np.concatenate([[pose.x, pose.y], slots.ravel(), [n_detected]]).astype(np.float32)
+        obs = np.clip(obs, self.observation_space.low, self.observation_space.high)
+        truth = outcome.true_pose
+        info = {
+            "true_x": truth.x if truth else float("nan"),
+            "true_y": truth.y if truth else float("nan"),
+            "true_visible": -1 if outcome.true_visible is None else int(outcome.true_visible),
+            "robot_s": float(outcome.robot_s),
+            "exec_s": float(outcome.robot_s / self.backend.real_time_factor),
+            "reached": bool(outcome.reached),
+            "message": outcome.message,
+            "cell": self._cell,
+        }
+        return obs, n_detected, info

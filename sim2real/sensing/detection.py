@@ -1,0 +1,161 @@
+"""LiDAR-based enemy detection, the paper's algorithm (section III-E).
+
+Scan points go to the map frame through the robot's *estimated* pose; neighbouring points are grouped where
+their gap is small; each group becomes a circle (obstacle_detector's rule: radius 0.577 x the group's chord,
+centre half a radius behind the chord, away from the sensor); circles whose centre lies outside the field, inside a
+known obstacle or wall grown by a margin, or that are too large, are known structure. What remains are enemies.
+The function takes a plain scan and pose, never simulator internals, so real scans go through the same code.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim2real.sensing.lidar import LidarSpec
+from sim2real.sensing.scan import Pose2D, Scan
+from sim2real.world.arena import Arena
+
+
+@dataclass
+class DetectionParams:
+    """Settings of :func:`detect_enemies`.
+
+    Attributes:
+        min_points: smallest group of points that counts as an object.
+        gap_base: neighbouring points closer than gap_base + gap_factor x (range x angle increment) join a group,
+            metres.
+        gap_factor: distance-proportional part of the gap, in multiples of the expected point spacing.
+        radius_factor: circle radius as a multiple of the group's chord (0.577 in obstacle_detector).
+        max_radius: circles larger than this are walls, metres (an enemy face gives 0.35, its diagonal 0.43).
+        obstacle_margin: known obstacles are grown by this before the inside test, metres.
+        wall_margin: centres closer than this to the perimeter wall are the wall, metres.
+        merge_distance: circles whose centres are closer than this are one enemy, metres.
+    """
+
+    min_points: int = 3
+    gap_base: float = 0.10
+    gap_factor: float = 3.0
+    radius_factor: float = 0.577
+    max_radius: float = 0.55
+    obstacle_margin: float = 0.15
+    wall_margin: float = 0.15
+    merge_distance: float = 0.45
+
+    def __post_init__(self) -> None:
+        for key in (
+            "gap_base",
+            "gap_factor",
+            "radius_factor",
+            "max_radius",
+            "obstacle_margin",
+            "wall_margin",
+        ):
+            if getattr(self, key) < 0:
+                raise ValueError(f"detection.{key} = {getattr(self, key)} must not be negative")
+        if self.min_points < 2:
+            raise ValueError(f"detection.min_points = {self.min_points} must be at least 2")
+
+
+@dataclass(frozen=True)
+class Detection:
+    """Enemies found in one scan: centres (k, 2) in the map frame (metres) and circle radii (k,)."""
+
+    positions: np.ndarray
+    radii: np.ndarray
+
+    @property
+    def count(self) -> int:
+        """N_E, the number of enemies detected."""
+        return int(self.positions.shape[0])
+
+
+def scan_to_map(scan: Scan, pose: Pose2D, lidar: LidarSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Valid scan points in the map frame (k, 2) and their ranges (k,), in beam order."""
+    valid = scan.valid()
+    laser = lidar.laser_pose(pose)
+    angles = scan.angles()[valid] + laser.yaw
+    ranges = scan.ranges[valid]
+    points = np.stack([laser.x + ranges * np.cos(angles), laser.y + ranges * np.sin(angles)], axis=1)
+    return points, ranges
+
+
+def _group_starts(
+    points: np.ndarray, ranges: np.ndarray, increment: float, params: DetectionParams, wraps: bool
+):
+    """Indices where a new group begins, with the array rotated so no group crosses the scan's seam."""
+    gaps = np.linalg.norm(np.diff(points, axis=0, append=points[:1]), axis=1)  # gap after each point
+    limit = params.gap_base + params.gap_factor * np.minimum(ranges, np.roll(ranges, -1)) * abs(increment)
+    breaks = gaps > limit
+    if not wraps:
+        breaks[-1] = True
+    if not breaks.any():  # one closed ring of points (a robot boxed in): one group
+        return np.zeros(1, dtype=int), 0
+    shift = int(np.flatnonzero(breaks)[-1]) + 1  # start after the last break
+    starts = np.flatnonzero(np.roll(breaks, -shift)[:-1]) + 1
+    return np.concatenate([[0], starts]), shift
+
+
+def fit_circles(
+    points: np.ndarray, ranges: np.ndarray, sensor: tuple[float, float], scan: Scan, params: DetectionParams
+) -> tuple[np.ndarray, np.ndarray]:
+    """Group points by neighbour gap and turn each group into a circle; returns centres (k, 2) and radii (k,)."""
+    if points.shape[0] < params.min_points:
+        return np.empty((0, 2)), np.empty(0)
+    wraps = abs(scan.angle_increment * scan.ranges.shape[0] - 2 * np.pi) < 1e-6
+    starts, shift = _group_starts(points, ranges, scan.angle_increment, params, wraps)
+    points = np.roll(points, -shift, axis=0)
+    sizes = np.diff(np.append(starts, points.shape[0]))
+    centroids = np.add.reduceat(points, starts, axis=0) / sizes[:, None]
+    keep = sizes >= params.min_points
+    starts, sizes, centroids = starts[keep], sizes[keep], centroids[keep]
+    if starts.size == 0:
+        return np.empty((0, 2)), np.empty(0)
+    chord = points[starts + sizes - 1] - points[starts]
+    radii = params.radius_factor * np.linalg.norm(chord, axis=1)
+    # Behind the group: along the chord's normal, on the side away from the sensor.
+    normal = np.stack([-chord[:, 1], chord[:, 0]], axis=1)
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-9)
+    away = centroids - np.asarray(sensor)
+    normal *= np.where(np.sum(normal * away, axis=1) < 0, -1.0, 1.0)[:, None]
+    return centroids + 0.5 * radii[:, None] * normal, radii
+
+
+def _merge_close(centres: np.ndarray, radii: np.ndarray, distance: float) -> tuple[np.ndarray, np.ndarray]:
+    merged_c: list[np.ndarray] = []
+    merged_r: list[float] = []
+    for centre, radius in zip(centres, radii, strict=True):
+        for i, other in enumerate(merged_c):
+            if np.linalg.norm(centre - other) < distance:
+                merged_c[i] = 0.5 * (other + centre)
+                merged_r[i] = max(merged_r[i], float(radius))
+                break
+        else:
+            merged_c.append(centre)
+            merged_r.append(float(radius))
+    return np.array(merged_c).reshape(-1, 2), np.array(merged_r)
+
+
+def detect_enemies(
+    scan: Scan, pose: Pose2D, arena: Arena, lidar: LidarSpec, params: DetectionParams | None = None
+) -> Detection:
+    """Find the enemies in ``scan`` taken by a robot believed to be at ``pose`` (map frame).
+
+    Args:
+        scan: the laser scan (laser frame; NaN/inf ranges are no return).
+        pose: the robot's estimated pose, map frame.
+        arena: the known field; its walls and obstacles are not enemies.
+        lidar: where the laser sits on the robot.
+        params: detection settings.
+    """
+    params = params or DetectionParams()
+    points, ranges = scan_to_map(scan, pose, lidar)
+    laser = lidar.laser_pose(pose)
+    centres, radii = fit_circles(points, ranges, (laser.x, laser.y), scan, params)
+    if centres.shape[0]:
+        keep = radii <= params.max_radius
+        keep &= arena.in_field(centres[:, 0], centres[:, 1], margin=params.wall_margin)
+        keep &= ~arena.in_obstacle(centres[:, 0], centres[:, 1], margin=params.obstacle_margin)
+        centres, radii = _merge_close(centres[keep], radii[keep], params.merge_distance)
+    return Detection(centres, radii)

@@ -1,0 +1,123 @@
+"""Simulated 2-D LiDAR: vectorised ray casting against line segments (walls, obstacles, enemy boxes)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim2real.sensing.scan import Pose2D, Scan
+
+
+@dataclass
+class LidarSpec:
+    """A planar LiDAR and its mounting on the robot. Defaults follow the RPLIDAR A2 and RoboRTS.
+
+    Attributes:
+        beams: number of beams per scan.
+        fov_deg: field of view, degrees, centred on the laser's +x axis (360 = full turn).
+        range_min: smallest valid range, metres.
+        range_max: largest valid range, metres (A2M8: 12 m).
+        range_noise: standard deviation of the range error as a fraction of distance (A1/A2: under 1 %).
+        dropout: probability that a beam returns nothing.
+        mount_x: laser position ahead of the robot centre, metres (robot frame).
+        mount_y: laser position left of the robot centre, metres (robot frame).
+        mount_yaw: laser yaw relative to the robot, radians (RoboRTS mounts it at 1.57).
+    """
+
+    beams: int = 360
+    fov_deg: float = 360.0
+    range_min: float = 0.15
+    range_max: float = 12.0
+    range_noise: float = 0.01
+    dropout: float = 0.0
+    mount_x: float = 0.15
+    mount_y: float = 0.0
+    mount_yaw: float = 1.5707963267948966
+
+    def __post_init__(self) -> None:
+        checks = {
+            "beams": self.beams >= 3,
+            "fov_deg": 0 < self.fov_deg <= 360,
+            "range_min": self.range_min >= 0,
+            "range_max": self.range_max > self.range_min,
+            "range_noise": self.range_noise >= 0,
+            "dropout": 0 <= self.dropout < 1,
+        }
+        for key, ok in checks.items():
+            if not ok:
+                raise ValueError(f"lidar.{key} = {getattr(self, key)} is out of range")
+
+    @property
+    def angle_increment(self) -> float:
+        fov = np.deg2rad(self.fov_deg)
+        return float(fov / self.beams if self.fov_deg >= 360 else fov / (self.beams - 1))
+
+    @property
+    def angle_min(self) -> float:
+        return float(-np.pi if self.fov_deg >= 360 else -0.5 * np.deg2rad(self.fov_deg))
+
+    def laser_pose(self, robot: Pose2D) -> Pose2D:
+        """Map-frame pose of the laser for a robot at ``robot``."""
+        c, s = np.cos(robot.yaw), np.sin(robot.yaw)
+        return Pose2D(
+            robot.x + c * self.mount_x - s * self.mount_y,
+            robot.y + s * self.mount_x + c * self.mount_y,
+            robot.yaw + self.mount_yaw,
+        )
+
+
+def cast_rays(
+    origin: tuple[float, float], angles: np.ndarray, segments: np.ndarray, max_range: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Distance to the nearest segment along each ray.
+
+    Args:
+        origin: ray start (x, y), metres.
+        angles: (n,) ray directions in the same frame as the segments, radians.
+        segments: (m, 4) segments x0, y0, x1, y1, metres.
+        max_range: rays hitting nothing nearer report inf.
+
+    Returns:
+        (n,) distances in metres (inf: no hit within max_range) and (n,) index of the segment hit (-1: none).
+    """
+    dx, dy = np.cos(angles)[:, None], np.sin(angles)[:, None]
+    ax = segments[None, :, 0] - origin[0]
+    ay = segments[None, :, 1] - origin[1]
+    ex = segments[None, :, 2] - segments[None, :, 0]
+    ey = segments[None, :, 3] - segments[None, :, 1]
+    denom = dx * ey - dy * ex
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (ax * ey - ay * ex) / denom
+        u = (ax * dy - ay * dx) / denom
+    hit = (np.abs(denom) > 1e-12) & (t > 1e-9) & (u >= -1e-9) & (u <= 1 + 1e-9) & (t <= max_range)
+    t = np.where(hit, t, np.inf)
+    index = np.argmin(t, axis=1)
+    distance = t[np.arange(t.shape[0]), index]
+    return distance, np.where(np.isfinite(distance), index, -1)
+
+
+def simulate_scan(
+    spec: LidarSpec,
+    robot: Pose2D,
+    segments: np.ndarray,
+    rng: np.random.Generator | None,
+    stamp: float = 0.0,
+) -> tuple[Scan, np.ndarray]:
+    """A scan from a robot at ``robot`` (true pose, map frame) among ``segments``.
+
+    Noise (``range_noise``, ``dropout``) is drawn from ``rng``; ``rng=None`` gives the noise-free scan.
+    Returns the scan and, per beam, the index of the segment the noise-free beam hit (-1: none).
+    """
+    laser = spec.laser_pose(robot)
+    local = spec.angle_min + spec.angle_increment * np.arange(spec.beams)
+    distance, index = cast_rays((laser.x, laser.y), local + laser.yaw, segments, spec.range_max)
+    ranges = distance.copy()
+    if rng is not None:
+        if spec.range_noise > 0:
+            ranges = ranges * (1.0 + spec.range_noise * rng.standard_normal(spec.beams))
+        if spec.dropout > 0:
+            ranges[rng.random(spec.beams) < spec.dropout] = np.nan
+    ranges[~np.isfinite(ranges) | (ranges < spec.range_min) | (ranges > spec.range_max)] = np.nan
+    scan = Scan(ranges, spec.angle_min, spec.angle_increment, spec.range_min, spec.range_max, stamp)
+    return scan, index

@@ -1,0 +1,116 @@
+"""The arena: field bounds, known obstacles and zones, all in the map frame (metres).
+
+An :class:`Arena` is immutable. It is built either from a YAML description (``conf/arena/*.yaml``, obstacles as
+rectangles) or from a ROS map_server map (:func:`sim2real.world.rosmap.load_ros_map`), so a team can use the map
+of its own field. Everything downstream (grid, ray casting, detection, plots) only sees this object.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from sim2real.world.geometry import Rect
+
+
+class ArenaError(ValueError):
+    """A bad arena, map or case description; the message names the offending field and value."""
+
+
+@dataclass(frozen=True)
+class Arena:
+    """A rectangular field with axis-aligned obstacles.
+
+    Attributes:
+        name: a label for logs and plots.
+        bounds: the free interior of the perimeter wall, map frame, metres; outside it is wall.
+        obstacles: known obstacles (walls inside the field, barriers), map frame.
+        zones: named marked areas (start, buff, supply zones), map frame; they do not block anything.
+    """
+
+    name: str
+    bounds: Rect
+    obstacles: tuple[Rect, ...]
+    zones: tuple[Rect, ...] = field(default_factory=tuple)
+
+    @property
+    def width(self) -> float:
+        """Extent along x, metres."""
+        return self.bounds.x_max - self.bounds.x_min
+
+    @property
+    def height(self) -> float:
+        """Extent along y, metres."""
+        return self.bounds.y_max - self.bounds.y_min
+
+    def zone(self, name: str) -> Rect:
+        """The zone called ``name``."""
+        for zone in self.zones:
+            if zone.name == name:
+                return zone
+        raise ArenaError(f"arena {self.name!r} has no zone {name!r}; zones: {[z.name for z in self.zones]}")
+
+    @cached_property
+    def segments(self) -> np.ndarray:
+        """Every obstacle edge and the four field walls as segments (n, 4): x0, y0, x1, y1."""
+        rects = (self.bounds, *self.obstacles)
+        corners = np.stack([r.corners() for r in rects])
+        return np.concatenate([corners, np.roll(corners, -1, axis=1)], axis=2).reshape(-1, 4)
+
+    def in_field(self, x: np.ndarray | float, y: np.ndarray | float, margin: float = 0.0) -> np.ndarray:
+        """Whether points lie at least ``margin`` metres inside the perimeter wall."""
+        return self.bounds.inflated(-margin).contains(x, y) if margin > 0 else self.bounds.contains(x, y)
+
+    def in_obstacle(self, x: np.ndarray | float, y: np.ndarray | float, margin: float = 0.0) -> np.ndarray:
+        """Whether points lie inside some obstacle grown by ``margin`` metres (vectorised)."""
+        inside = np.zeros(np.broadcast(np.asarray(x), np.asarray(y)).shape, dtype=bool)
+        for rect in self.obstacles:
+            inside |= rect.inflated(margin).contains(x, y)
+        return inside
+
+    def obstacle_at(self, x: float, y: float) -> str | None:
+        """Name of an obstacle containing (x, y), or None."""
+        for rect in self.obstacles:
+            if bool(rect.contains(x, y)):
+                return rect.name or "an obstacle"
+        return None
+
+
+def _rect_from_list(values: object, where: str) -> Rect:
+    if not isinstance(values, list | tuple) or len(values) != 4:
+        raise ArenaError(f"{where} must be [x_min, y_min, x_max, y_max] in metres, got {values!r}")
+    try:
+        x_min, y_min, x_max, y_max = (float(v) for v in values)
+        return Rect(x_min, y_min, x_max, y_max, name=where.rsplit(".", 1)[-1])
+    except (TypeError, ValueError) as err:
+        raise ArenaError(f"{where} = {values!r}: {err}") from err
+
+
+def arena_from_spec(
+    name: str,
+    size: list[float] | tuple[float, float],
+    obstacles: Mapping[str, list[float]],
+    zones: Mapping[str, list[float]] | None = None,
+    key: str = "arena",
+) -> Arena:
+    """Build an arena from the plain values of an ``conf/arena/*.yaml`` description.
+
+    Args:
+        name: label of the arena.
+        size: [x extent, y extent] of the field interior in metres; the origin is its lower-left corner.
+        obstacles: obstacle name -> [x_min, y_min, x_max, y_max] in metres.
+        zones: zone name -> [x_min, y_min, x_max, y_max] in metres.
+        key: config path used in error messages.
+    """
+    if len(size) != 2 or min(float(s) for s in size) <= 0:
+        raise ArenaError(f"{key}.size must be two positive lengths in metres, got {list(size)!r}")
+    bounds = Rect(0.0, 0.0, float(size[0]), float(size[1]), name="field")
+    rects = tuple(_rect_from_list(v, f"{key}.obstacles.{k}") for k, v in obstacles.items())
+    for rect in rects:
+        if not bounds.overlaps(rect):
+            raise ArenaError(f"{key}.obstacles.{rect.name} = {rect} lies outside the {size} m field")
+    zone_rects = tuple(_rect_from_list(v, f"{key}.zones.{k}") for k, v in (zones or {}).items())
+    return Arena(name=name, bounds=bounds, obstacles=rects, zones=zone_rects)

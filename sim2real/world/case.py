@@ -1,0 +1,73 @@
+"""A case of the study: where the robot starts, where the enemies stand, and how many it must see.
+
+The paper's cases: 1v1 (one enemy, reward when N_E = 1) and 1v2 (two enemies, reward when N_E = 2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sim2real.sensing.scan import Pose2D
+from sim2real.world.arena import Arena, ArenaError
+from sim2real.world.geometry import box_corners, convex_polygons_overlap
+
+
+@dataclass
+class Case:
+    """Start and enemy placement, map frame.
+
+    Attributes:
+        name: label (``1v1``, ``1v2``).
+        start: robot start [x, y] in metres (yaw 0); it must be a cell centre of the grid.
+        enemies: one [x, y, yaw_deg] per enemy robot, metres and degrees. Enemies do not move.
+        target: n, the number of visible enemies that earns reward 1.
+        episode_length: iterations (moves) per episode.
+    """
+
+    name: str = "1v2"
+    start: list[float] = field(default_factory=lambda: [0.5, 0.5])
+    enemies: list[list[float]] = field(default_factory=list)
+    target: int = 1
+    episode_length: int = 10
+
+    def __post_init__(self) -> None:
+        if len(self.start) != 2:
+            raise ArenaError(f"case.start = {list(self.start)} must be [x, y] in metres")
+        for i, enemy in enumerate(self.enemies):
+            if len(enemy) != 3:
+                raise ArenaError(f"case.enemies[{i}] = {list(enemy)} must be [x, y, yaw_deg]")
+        if not 0 <= self.target <= len(self.enemies):
+            raise ArenaError(
+                f"case.target = {self.target} must lie between 0 and the number of enemies ({len(self.enemies)})"
+            )
+        if self.episode_length < 1:
+            raise ArenaError(f"case.episode_length = {self.episode_length} must be at least 1")
+
+    @property
+    def start_pose(self) -> Pose2D:
+        return Pose2D(float(self.start[0]), float(self.start[1]), 0.0)
+
+    def enemy_poses(self) -> list[Pose2D]:
+        return [Pose2D(float(x), float(y), float(np.deg2rad(yaw))) for x, y, yaw in self.enemies]
+
+    def enemy_boxes(self, size: tuple[float, float]) -> list[np.ndarray]:
+        """Corner arrays (4, 2) of the enemy footprints, map frame."""
+        return [box_corners(p.x, p.y, p.yaw, *size) for p in self.enemy_poses()]
+
+
+def check_case_in_arena(case: Case, arena: Arena, enemy_size: tuple[float, float]) -> None:
+    """Raise :class:`ArenaError` naming the field when the start or an enemy is off the field or in an obstacle."""
+    x, y = case.start
+    if not bool(arena.in_field(x, y)):
+        raise ArenaError(f"case.start = {list(case.start)} lies outside the field {arena.bounds}")
+    if (name := arena.obstacle_at(x, y)) is not None:
+        raise ArenaError(f"case.start = {list(case.start)} lies inside obstacle {name}")
+    for i, box in enumerate(case.enemy_boxes(enemy_size)):
+        where = f"case.enemies[{i}] = {list(case.enemies[i])}"
+        if not np.all(arena.in_field(box[:, 0], box[:, 1])):
+            raise ArenaError(f"{where}: the enemy's footprint leaves the field {arena.bounds}")
+        for rect in arena.obstacles:
+            if convex_polygons_overlap(rect.corners(), box):
+                raise ArenaError(f"{where}: the enemy overlaps obstacle {rect.name}")

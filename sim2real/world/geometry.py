@@ -1,0 +1,103 @@
+"""Plane geometry in the map frame: axis-aligned and oriented rectangles, points, segments.
+
+Units are metres and radians. The map frame has x along the long (8 m) side of the field and y up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Rect:
+    """An axis-aligned rectangle [x_min, x_max] x [y_min, y_max] in metres, map frame."""
+
+    x_min: float
+    y_min: float
+    x_max: float
+    y_max: float
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if not (self.x_max > self.x_min and self.y_max > self.y_min):
+            raise ValueError(
+                f"rectangle {self.name or ''} has non-positive size: "
+                f"x {self.x_min}..{self.x_max}, y {self.y_min}..{self.y_max}"
+            )
+
+    @property
+    def centre(self) -> tuple[float, float]:
+        return (0.5 * (self.x_min + self.x_max), 0.5 * (self.y_min + self.y_max))
+
+    def inflated(self, margin: float) -> Rect:
+        """The rectangle grown by ``margin`` metres on every side."""
+        return Rect(
+            self.x_min - margin, self.y_min - margin, self.x_max + margin, self.y_max + margin, self.name
+        )
+
+    def contains(self, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
+        """Whether points lie inside or on the border (vectorised over x, y)."""
+        return (
+            (np.asarray(x) >= self.x_min)
+            & (np.asarray(x) <= self.x_max)
+            & (np.asarray(y) >= self.y_min)
+            & (np.asarray(y) <= self.y_max)
+        )
+
+    def overlaps(self, other: Rect) -> bool:
+        """Whether the interiors of two rectangles intersect (touching edges do not count)."""
+        return (
+            self.x_min < other.x_max
+            and other.x_min < self.x_max
+            and self.y_min < other.y_max
+            and other.y_min < self.y_max
+        )
+
+    def corners(self) -> np.ndarray:
+        """Corners counter-clockwise from (x_min, y_min), shape (4, 2)."""
+        return np.array(
+            [
+                [self.x_min, self.y_min],
+                [self.x_max, self.y_min],
+                [self.x_max, self.y_max],
+                [self.x_min, self.y_max],
+            ]
+        )
+
+
+def box_corners(x: float, y: float, yaw: float, length: float, width: float) -> np.ndarray:
+    """Corners (4, 2) of a ``length`` x ``width`` box centred at (x, y), its length along ``yaw``."""
+    half = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=float) * [0.5 * length, 0.5 * width]
+    c, s = np.cos(yaw), np.sin(yaw)
+    rotation = np.array([[c, -s], [s, c]])
+    return half @ rotation.T + [x, y]
+
+
+def polygon_edges(corners: np.ndarray) -> np.ndarray:
+    """Closed polygon edges as segments (n, 4): x0, y0, x1, y1."""
+    return np.hstack([corners, np.roll(corners, -1, axis=0)])
+
+
+def points_in_convex_polygon(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """Whether points (n, 2) lie inside a convex counter-clockwise polygon (k, 2); border counts."""
+    edges = np.roll(corners, -1, axis=0) - corners
+    rel = points[:, None, :] - corners[None, :, :]
+    cross = edges[None, :, 0] * rel[:, :, 1] - edges[None, :, 1] * rel[:, :, 0]
+    return np.all(cross >= -1e-12, axis=1)
+
+
+def convex_polygons_overlap(a: np.ndarray, b: np.ndarray) -> bool:
+    """Separating-axis test for two convex polygons given as corner arrays; touching does not count."""
+    for poly in (a, b):
+        edges = np.roll(poly, -1, axis=0) - poly
+        normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
+        proj_a = a @ normals.T
+        proj_b = b @ normals.T
+        if np.any(
+            (proj_a.max(axis=0) <= proj_b.min(axis=0) + 1e-9)
+            | (proj_b.max(axis=0) <= proj_a.min(axis=0) + 1e-9)
+        ):
+            return False
+    return True
