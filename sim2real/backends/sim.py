@@ -113,9 +113,7 @@ class SimBackend:
         length = (len(path) - 1) * self.grid.cell_size
         if length > 0 and p.nav_failure_prob > 0 and self.rng.random() < p.nav_failure_prob:
             self.true_pose = self._stop_near(here)
-            return self._sense(
-                self._duration(0.5 * length), False, "navigation failed; the robot is back in its cell"
-            )
+            return self._sense(self._duration(0.5 * length), False, "navigation failed; the robot is back in its cell")
         self.true_pose = self._stop_near(target, goal.yaw)
         return self._sense(self._duration(length), True, "")
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -48,7 +48,7 @@ class ArenaEnv(gym.Env):
     ``message``, ``cell`` (row, col of the commanded cell).
     """
 
-    metadata = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
 
     def __init__(
         self,
@@ -72,9 +72,7 @@ class ArenaEnv(gym.Env):
         )
         self.lidar = self.backend_params.lidar
         if detection_slots < max(1, case_params.target):
-            raise ArenaError(
-                f"detection_slots = {detection_slots} must be at least case.target = {case_params.target}"
-            )
+            raise ArenaError(f"detection_slots = {detection_slots} must be at least case.target = {case_params.target}")
         self.slots = detection_slots
         b = self.world.arena.bounds
         low = np.array([b.x_min - 1, b.y_min - 1] + [PAD] * 2 * self.slots + [0], dtype=np.float32)
@@ -121,9 +119,7 @@ class ArenaEnv(gym.Env):
 
     def detect(self, outcome: MoveOutcome) -> Detection:
         """Run the paper's enemy detection on what the robot reported."""
-        return detect_enemies(
-            outcome.scan, outcome.estimated_pose, self.world.arena, self.lidar, self.detection_params
-        )
+        return detect_enemies(outcome.scan, outcome.estimated_pose, self.world.arena, self.lidar, self.detection_params)
 
     def _observe(self, outcome: MoveOutcome) -> tuple[np.ndarray, int, dict[str, Any]]:
         detection = self.detect(outcome)

@@ -81,9 +81,7 @@ def scan_to_map(scan: Scan, pose: Pose2D, lidar: LidarSpec) -> tuple[np.ndarray,
     return points, ranges
 
 
-def _group_starts(
-    points: np.ndarray, ranges: np.ndarray, increment: float, params: DetectionParams, wraps: bool
-):
+def _group_starts(points: np.ndarray, ranges: np.ndarray, increment: float, params: DetectionParams, wraps: bool):
     """Indices where a new group begins, with the array rotated so no group crosses the scan's seam."""
     gaps = np.linalg.norm(np.diff(points, axis=0, append=points[:1]), axis=1)  # gap after each point
     limit = params.gap_base + params.gap_factor * np.minimum(ranges, np.roll(ranges, -1)) * abs(increment)

@@ -33,9 +33,7 @@ class Rect:
 
     def inflated(self, margin: float) -> Rect:
         """The rectangle grown by ``margin`` metres on every side."""
-        return Rect(
-            self.x_min - margin, self.y_min - margin, self.x_max + margin, self.y_max + margin, self.name
-        )
+        return Rect(self.x_min - margin, self.y_min - margin, self.x_max + margin, self.y_max + margin, self.name)
 
     def contains(self, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
         """Whether points lie inside or on the border (vectorised over x, y)."""
@@ -96,8 +94,7 @@ def convex_polygons_overlap(a: np.ndarray, b: np.ndarray) -> bool:
         proj_a = a @ normals.T
         proj_b = b @ normals.T
         if np.any(
-            (proj_a.max(axis=0) <= proj_b.min(axis=0) + 1e-9)
-            | (proj_b.max(axis=0) <= proj_a.min(axis=0) + 1e-9)
+            (proj_a.max(axis=0) <= proj_b.min(axis=0) + 1e-9) | (proj_b.max(axis=0) <= proj_a.min(axis=0) + 1e-9)
         ):
             return False
     return True

@@ -156,8 +156,6 @@ class Grid:
         return seen
 
 
-def grid_with_boxes(
-    arena: Arena, cell_size: float, footprint: Sequence[float], boxes: Sequence[np.ndarray]
-) -> Grid:
+def grid_with_boxes(arena: Arena, cell_size: float, footprint: Sequence[float], boxes: Sequence[np.ndarray]) -> Grid:
     """Convenience constructor taking lists."""
     return Grid(arena, float(cell_size), (float(footprint[0]), float(footprint[1])), tuple(boxes))

@@ -90,20 +90,14 @@ def load_ros_map(yaml_path: str | Path, name: str | None = None) -> Arena:
     occupied = _number(meta, "occupied_thresh", path, 0.65)
     free = _number(meta, "free_thresh", path, 0.196)
     if not 0 <= free < occupied <= 1:
-        raise ArenaError(
-            f"map file {path}: need 0 <= free_thresh < occupied_thresh <= 1, got {free}, {occupied}"
-        )
+        raise ArenaError(f"map file {path}: need 0 <= free_thresh < occupied_thresh <= 1, got {free}, {occupied}")
     image_path = (path.parent / str(meta["image"])).resolve()
     try:
         pixels = np.asarray(Image.open(image_path).convert("L"))
     except (FileNotFoundError, UnidentifiedImageError, OSError) as err:
         raise ArenaError(f"map file {path}: image {image_path} cannot be read: {err}") from err
-    grid = occupancy_from_image(pixels, bool(int(meta.get("negate", 0))), occupied, free)[
-        ::-1
-    ]  # rows bottom-up
-    return arena_from_occupancy(
-        grid, resolution, (float(origin[0]), float(origin[1])), name or path.stem, path
-    )
+    grid = occupancy_from_image(pixels, bool(int(meta.get("negate", 0))), occupied, free)[::-1]  # rows bottom-up
+    return arena_from_occupancy(grid, resolution, (float(origin[0]), float(origin[1])), name or path.stem, path)
 
 
 def arena_from_occupancy(
