@@ -1,23 +1,46 @@
-"""Algorithm name (``algo.name`` in the config) -> module implementing it.
+"""Algorithm name (``algo.name`` in the config) -> its parameter schema and its agent factory.
 
-Each module defines ``Params`` (a dataclass: the schema of ``conf/algo/<name>.yaml``) and
-``make_agent(params, env, seed) -> Agent``. Modules are imported only when their algorithm is chosen.
+``params`` names a light module's dataclass (the schema of ``conf/algo/<name>.yaml``; importing it must not import
+torch or tianshou, so config errors are reported fast). ``factory`` names ``make_agent(params, env, seed) -> Agent``,
+imported only when that algorithm runs.
 """
 
 from __future__ import annotations
 
 import importlib
-from types import ModuleType
+from dataclasses import dataclass
+from typing import Any
 
-ALGORITHMS: dict[str, str] = {
-    "random": "sim2real.agents.random_agent",
-    "dqn": "sim2real.agents.dqn",
-    "pilco": "sim2real.agents.pilco.agent",
+
+@dataclass(frozen=True)
+class AlgorithmEntry:
+    params: str  # "module:DataclassName"
+    factory: str  # "module:make_agent"
+
+
+ALGORITHMS: dict[str, AlgorithmEntry] = {
+    "random": AlgorithmEntry("sim2real.agents.random_agent:RandomParams", "sim2real.agents.random_agent:make_agent"),
+    "dqn": AlgorithmEntry("sim2real.agents.dqn_params:DQNParams", "sim2real.agents.dqn:make_agent"),
+    "pilco": AlgorithmEntry("sim2real.agents.pilco.params:PilcoParams", "sim2real.agents.pilco.agent:make_agent"),
 }
 
 
-def algorithm_module(name: str) -> ModuleType:
-    """The module implementing algorithm ``name``; a clear error for unknown names."""
+def _load(ref: str) -> Any:
+    module, name = ref.split(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def _entry(name: str) -> AlgorithmEntry:
     if name not in ALGORITHMS:
         raise KeyError(f"algo.name = {name!r} is unknown; available: {sorted(ALGORITHMS)}")
-    return importlib.import_module(ALGORITHMS[name])
+    return ALGORITHMS[name]
+
+
+def params_class(name: str) -> type:
+    """The parameter dataclass of algorithm ``name``."""
+    return _load(_entry(name).params)
+
+
+def agent_factory(name: str) -> Any:
+    """``make_agent(params, env, seed)`` of algorithm ``name``."""
+    return _load(_entry(name).factory)

@@ -50,3 +50,11 @@ class Backend(Protocol):
     def close(self) -> None:
         """Release connections; cancel anything still running."""
         ...
+
+
+class RobotUnavailable(RuntimeError):
+    """The robot cannot be reached (connection lost past its reconnect budget, no sensor data in time).
+
+    The runner reacts by keeping every finished episode (they are checkpointed), discarding the episode in
+    progress, and exiting non-zero with this message; ``resume=<run dir>`` continues later.
+    """
