@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim2real.backends.sim import visible_enemies
+from sim2real.backends.sim import static_scene, visible_enemies
 from sim2real.sensing.lidar import LidarSpec, simulate_scan
 from sim2real.sensing.scan import Pose2D
 from sim2real.world.build import World
-from sim2real.world.geometry import polygon_edges
+from sim2real.world.geometry import Boxes
 from sim2real.world.grid import MOVES, Cell, Grid
 
 
@@ -31,12 +31,12 @@ class OracleResult:
 def visibility_map(world: World, lidar: LidarSpec, min_points: int = 3) -> np.ndarray:
     """Ground-truth visible-enemy count per cell (n_rows, n_cols); -1 on blocked cells."""
     boxes = world.case.enemy_boxes(world.enemy_size)
-    segments = np.concatenate([world.arena.segments, *(polygon_edges(b) for b in boxes)])
-    n_static = world.arena.segments.shape[0]
+    static = static_scene(world.arena)
+    scene, n_static = static + Boxes.from_corners(boxes) if boxes else static, len(static)
     counts = np.full(world.grid.shape, -1, dtype=int)
     for cell in world.grid.free_cells():
         x, y = world.grid.centre(cell)
-        _, hits = simulate_scan(lidar, Pose2D(x, y, 0.0), segments, rng=None)
+        _, hits = simulate_scan(lidar, Pose2D(x, y, 0.0), scene, rng=None)
         counts[cell] = visible_enemies(hits, n_static, len(boxes), min_points)
     return counts
 

@@ -15,7 +15,7 @@ from sim2real.backends.base import MoveOutcome
 from sim2real.sensing.lidar import LidarSpec, simulate_scan
 from sim2real.sensing.scan import Pose2D
 from sim2real.world.arena import Arena
-from sim2real.world.geometry import polygon_edges
+from sim2real.world.geometry import Boxes
 from sim2real.world.grid import Grid
 
 
@@ -71,10 +71,15 @@ class SimParams:
 
 
 def visible_enemies(beam_hits: np.ndarray, n_static: int, n_enemies: int, min_points: int) -> int:
-    """Ground truth: enemies hit by at least ``min_points`` noise-free beams (4 segments per enemy box)."""
-    enemy_of_beam = (beam_hits[beam_hits >= n_static] - n_static) // 4
+    """Ground truth: enemies hit by at least ``min_points`` noise-free beams (box indices after the static ones)."""
+    enemy_of_beam = beam_hits[beam_hits >= n_static] - n_static
     counts = np.bincount(enemy_of_beam, minlength=n_enemies)
     return int(np.sum(counts >= min_points))
+
+
+def static_scene(arena: Arena) -> Boxes:
+    """The field (rays from inside it stop at the perimeter wall) and its obstacles, as boxes."""
+    return Boxes.from_rects([arena.bounds, *arena.obstacles])
 
 
 class SimBackend:
@@ -91,8 +96,9 @@ class SimBackend:
         self.real_time_factor = params.real_time_factor
         self.n_enemies = len(enemy_boxes)
         self.min_points = min_points
-        self._n_static = arena.segments.shape[0]
-        self.segments = np.concatenate([arena.segments, *(polygon_edges(b) for b in enemy_boxes)])
+        static = static_scene(arena)
+        self._n_static = len(static)
+        self.scene = static + Boxes.from_corners(enemy_boxes) if enemy_boxes else static
         self.rng = np.random.default_rng()
         self.true_pose = Pose2D(0.0, 0.0, 0.0)
 
@@ -106,7 +112,8 @@ class SimBackend:
         p = self.params
         here = self.grid.cell_of(self.true_pose.x, self.true_pose.y)
         target = self.grid.cell_of(goal.x, goal.y)
-        path = self.grid.shortest_path(here, target)
+        one_move = abs(here[0] - target[0]) + abs(here[1] - target[1]) == 1
+        path = [here, target] if one_move and self.grid.is_free(target) else self.grid.shortest_path(here, target)
         if path is None:
             why = "outside the field" if not self.grid.in_grid(target) else "blocked"
             return self._sense(self._duration(0.0), False, f"goal cell {target} is {why}; the robot stays")
@@ -133,7 +140,7 @@ class SimBackend:
 
     def _sense(self, robot_s: float, reached: bool, message: str) -> MoveOutcome:
         p = self.params
-        scan, hits = simulate_scan(p.lidar, self.true_pose, self.segments, self.rng)
+        scan, hits = simulate_scan(p.lidar, self.true_pose, self.scene, self.rng)
         ex, ey = p.localisation_noise * self.rng.standard_normal(2)
         eyaw = p.localisation_yaw_noise * self.rng.standard_normal()
         truth = self.true_pose

@@ -12,6 +12,7 @@ from gymnasium import spaces
 from sim2real.backends.base import Backend, MoveOutcome
 from sim2real.backends.factory import make_backend
 from sim2real.config.presets import build_params, preset
+from sim2real.oracle import OracleResult, optimal_episode, visibility_map
 from sim2real.sensing.detection import Detection, DetectionParams, detect_enemies
 from sim2real.sensing.scan import Pose2D
 from sim2real.world.arena import ArenaError
@@ -71,6 +72,7 @@ class ArenaEnv(gym.Env):
             backend_values, self.world, self.detection_params, backend_instance
         )
         self.lidar = self.backend_params.lidar
+        self.oracle = self._solve_oracle()
         if detection_slots < max(1, case_params.target):
             raise ArenaError(f"detection_slots = {detection_slots} must be at least case.target = {case_params.target}")
         self.slots = detection_slots
@@ -93,6 +95,19 @@ class ArenaEnv(gym.Env):
     def target(self) -> int:
         return self.world.case.target
 
+    def _solve_oracle(self) -> OracleResult:
+        """The best possible episode; fails when no rewarding cell can be reached from the start."""
+        visible = visibility_map(self.world, self.lidar, self.detection_params.min_points)
+        start = self.world.grid.cell_of(*self.world.case.start)
+        if not any(visible[c] == self.world.case.target for c in self.world.grid.reachable(start)):
+            cell_size = self.world.grid.cell_size
+            raise ArenaError(
+                f"arena.cell_size = {cell_size} m leaves no cell reachable from case.start = "
+                f"{list(self.world.case.start)} that sees case.target = {self.world.case.target} enemies"
+            )
+        reward = (visible == self.world.case.target).astype(float)
+        return optimal_episode(self.world.grid, reward, start, self.world.case.episode_length)
+
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         self._t = 0
@@ -102,7 +117,7 @@ class ArenaEnv(gym.Env):
         return obs, info
 
     def step(self, action: int):
-        if not self.action_space.contains(action):
+        if not (isinstance(action, int | np.integer) and 0 <= action < len(MOVES)):
             raise ValueError(f"action {action!r} is not in {self.action_space}")
         goal_cell = self.world.grid.neighbour(self._cell, int(action))
         gx, gy = self.world.grid.centre(goal_cell)

@@ -1,10 +1,11 @@
 """LiDAR-based enemy detection, the paper's algorithm (section III-E).
 
 Scan points go to the map frame through the robot's *estimated* pose; neighbouring points are grouped where
-their gap is small; each group becomes a circle (obstacle_detector's rule: radius 0.577 x the group's chord,
-centre half a radius behind the chord, away from the sensor); circles whose centre lies outside the field, inside a
-known obstacle or wall grown by a margin, or that are too large, are known structure. What remains are enemies.
-The function takes a plain scan and pose, never simulator internals, so real scans go through the same code.
+their gap is small; each group becomes a circle (obstacle_detector's rule: radius 0.577 x the group's chord; the
+centre behind the chord, away from the sensor, by an object's half depth less the group's bulge). Circles whose
+centre lies outside the field, inside a known obstacle or wall grown by a margin, or that are too large, are
+known structure. What remains are enemies. The function takes a plain scan and pose, never simulator internals,
+so real scans go through the same code.
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ class DetectionParams:
             metres.
         gap_factor: distance-proportional part of the gap, in multiples of the expected point spacing.
         radius_factor: circle radius as a multiple of the group's chord (0.577 in obstacle_detector).
+        half_depth: how far behind a flat face the centre of an object lies, metres (an enemy box: 0.225-0.30);
+            behind a corner seen from outside (two faces) the centre lies on the chord.
         max_radius: circles larger than this are walls, metres (an enemy face gives 0.35, its diagonal 0.43).
         obstacle_margin: known obstacles are grown by this before the inside test, metres.
         wall_margin: centres closer than this to the perimeter wall are the wall, metres.
@@ -38,6 +41,7 @@ class DetectionParams:
     gap_base: float = 0.10
     gap_factor: float = 3.0
     radius_factor: float = 0.577
+    half_depth: float = 0.26
     max_radius: float = 0.55
     obstacle_margin: float = 0.15
     wall_margin: float = 0.15
@@ -81,18 +85,24 @@ def scan_to_map(scan: Scan, pose: Pose2D, lidar: LidarSpec) -> tuple[np.ndarray,
     return points, ranges
 
 
-def _group_starts(points: np.ndarray, ranges: np.ndarray, increment: float, params: DetectionParams, wraps: bool):
-    """Indices where a new group begins, with the array rotated so no group crosses the scan's seam."""
-    gaps = np.linalg.norm(np.diff(points, axis=0, append=points[:1]), axis=1)  # gap after each point
-    limit = params.gap_base + params.gap_factor * np.minimum(ranges, np.roll(ranges, -1)) * abs(increment)
-    breaks = gaps > limit
+def _group_ends(points: np.ndarray, ranges: np.ndarray, increment: float, params: DetectionParams, wraps: bool):
+    """Split points (beam order) where neighbours are far apart.
+
+    Returns the points rotated so that no group crosses the scan's seam, and the index of each group's last point.
+    """
+    following = np.concatenate([points[1:], points[:1]])
+    gaps = np.hypot(following[:, 0] - points[:, 0], following[:, 1] - points[:, 1])
+    spacing = np.minimum(ranges, np.concatenate([ranges[1:], ranges[:1]])) * abs(increment)
+    breaks = gaps > params.gap_base + params.gap_factor * spacing
     if not wraps:
         breaks[-1] = True
     if not breaks.any():  # one closed ring of points (a robot boxed in): one group
-        return np.zeros(1, dtype=int), 0
-    shift = int(np.flatnonzero(breaks)[-1]) + 1  # start after the last break
-    starts = np.flatnonzero(np.roll(breaks, -shift)[:-1]) + 1
-    return np.concatenate([[0], starts]), shift
+        breaks[-1] = True
+    shift = (int(np.flatnonzero(breaks)[-1]) + 1) % points.shape[0]
+    if shift:
+        points = np.concatenate([points[shift:], points[:shift]])
+        breaks = np.concatenate([breaks[shift:], breaks[:shift]])
+    return points, np.flatnonzero(breaks)
 
 
 def fit_circles(
@@ -102,22 +112,25 @@ def fit_circles(
     if points.shape[0] < params.min_points:
         return np.empty((0, 2)), np.empty(0)
     wraps = abs(scan.angle_increment * scan.ranges.shape[0] - 2 * np.pi) < 1e-6
-    starts, shift = _group_starts(points, ranges, scan.angle_increment, params, wraps)
-    points = np.roll(points, -shift, axis=0)
-    sizes = np.diff(np.append(starts, points.shape[0]))
+    points, ends = _group_ends(points, ranges, scan.angle_increment, params, wraps)
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    sizes = ends - starts + 1
+    first, last = points[starts], points[ends]
     centroids = np.add.reduceat(points, starts, axis=0) / sizes[:, None]
-    keep = sizes >= params.min_points
-    starts, sizes, centroids = starts[keep], sizes[keep], centroids[keep]
-    if starts.size == 0:
-        return np.empty((0, 2)), np.empty(0)
-    chord = points[starts + sizes - 1] - points[starts]
-    radii = params.radius_factor * np.linalg.norm(chord, axis=1)
-    # Behind the group: along the chord's normal, on the side away from the sensor.
+    chord = last - first
+    # The chord's normal on the side away from the sensor.
     normal = np.stack([-chord[:, 1], chord[:, 0]], axis=1)
-    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-9)
-    away = centroids - np.asarray(sensor)
-    normal *= np.where(np.sum(normal * away, axis=1) < 0, -1.0, 1.0)[:, None]
-    return centroids + 0.5 * radii[:, None] * normal, radii
+    normal /= np.maximum(np.hypot(normal[:, 0], normal[:, 1]), 1e-9)[:, None]
+    normal *= np.where(np.sum(normal * (centroids - np.asarray(sensor)), axis=1) < 0, -1.0, 1.0)[:, None]
+    # Sagitta: how far the group bulges toward the sensor (an L-shaped box corner bulges, a flat face does not).
+    group = np.repeat(np.arange(starts.size), sizes)
+    bulge = -np.sum((points - first[group]) * normal[group], axis=1)
+    sagitta = np.maximum(np.maximum.reduceat(bulge, starts), 0.0)
+    depth = np.maximum(params.half_depth - sagitta, 0.0)
+    centres = 0.5 * (first + last) + depth[:, None] * normal
+    radii = params.radius_factor * np.hypot(chord[:, 0], chord[:, 1])
+    keep = sizes >= params.min_points
+    return centres[keep], radii[keep]
 
 
 def _merge_close(centres: np.ndarray, radii: np.ndarray, distance: float) -> tuple[np.ndarray, np.ndarray]:

@@ -1,4 +1,4 @@
-"""Simulated 2-D LiDAR: vectorised ray casting against line segments (walls, obstacles, enemy boxes)."""
+"""Simulated 2-D LiDAR: vectorised ray casting against oriented boxes (the field, obstacles, enemy robots)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim2real.sensing.scan import Pose2D, Scan
+from sim2real.world.geometry import Boxes
 
 
 @dataclass
@@ -68,30 +69,32 @@ class LidarSpec:
 
 
 def cast_rays(
-    origin: tuple[float, float], angles: np.ndarray, segments: np.ndarray, max_range: float
+    origin: tuple[float, float], angles: np.ndarray, boxes: Boxes, max_range: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Distance to the nearest segment along each ray.
+    """Distance to the nearest box surface along each ray (slab method in each box's frame).
 
     Args:
         origin: ray start (x, y), metres.
-        angles: (n,) ray directions in the same frame as the segments, radians.
-        segments: (m, 4) segments x0, y0, x1, y1, metres.
+        angles: (n,) ray directions in the frame of the boxes, radians.
+        boxes: the scene.
         max_range: rays hitting nothing nearer report inf.
 
     Returns:
-        (n,) distances in metres (inf: no hit within max_range) and (n,) index of the segment hit (-1: none).
+        (n,) distances in metres (inf: no hit within max_range) and (n,) index of the box hit (-1: none).
     """
-    dx, dy = np.cos(angles)[:, None], np.sin(angles)[:, None]
-    ax = segments[None, :, 0] - origin[0]
-    ay = segments[None, :, 1] - origin[1]
-    ex = segments[None, :, 2] - segments[None, :, 0]
-    ey = segments[None, :, 3] - segments[None, :, 1]
-    denom = dx * ey - dy * ex
+    cos, sin = np.cos(boxes.yaw), np.sin(boxes.yaw)
+    rel_x, rel_y = origin[0] - boxes.centre[:, 0], origin[1] - boxes.centre[:, 1]
+    local_x, local_y = cos * rel_x + sin * rel_y, cos * rel_y - sin * rel_x  # ray origin in each box's frame
+    ca, sa = np.cos(angles)[:, None], np.sin(angles)[:, None]
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = (ax * ey - ay * ex) / denom
-        u = (ax * dy - ay * dx) / denom
-    hit = (np.abs(denom) > 1e-12) & (t > 1e-9) & (u >= -1e-9) & (u <= 1 + 1e-9) & (t <= max_range)
-    t = np.where(hit, t, np.inf)
+        inv_x = 1.0 / (ca * cos + sa * sin)
+        inv_y = 1.0 / (sa * cos - ca * sin)
+        tx1, tx2 = (-boxes.half[:, 0] - local_x) * inv_x, (boxes.half[:, 0] - local_x) * inv_x
+        ty1, ty2 = (-boxes.half[:, 1] - local_y) * inv_y, (boxes.half[:, 1] - local_y) * inv_y
+    near = np.maximum(np.minimum(tx1, tx2), np.minimum(ty1, ty2))
+    far = np.minimum(np.maximum(tx1, tx2), np.maximum(ty1, ty2))
+    t = np.where(near > 0, near, far)  # from inside a box (the field): where the ray leaves it
+    t[(far < near) | (far <= 0) | (t > max_range) | np.isnan(t)] = np.inf
     index = np.argmin(t, axis=1)
     distance = t[np.arange(t.shape[0]), index]
     return distance, np.where(np.isfinite(distance), index, -1)
@@ -100,18 +103,18 @@ def cast_rays(
 def simulate_scan(
     spec: LidarSpec,
     robot: Pose2D,
-    segments: np.ndarray,
+    scene: Boxes,
     rng: np.random.Generator | None,
     stamp: float = 0.0,
 ) -> tuple[Scan, np.ndarray]:
-    """A scan from a robot at ``robot`` (true pose, map frame) among ``segments``.
+    """A scan from a robot at ``robot`` (true pose, map frame) in ``scene``.
 
     Noise (``range_noise``, ``dropout``) is drawn from ``rng``; ``rng=None`` gives the noise-free scan.
-    Returns the scan and, per beam, the index of the segment the noise-free beam hit (-1: none).
+    Returns the scan and, per beam, the index of the box the noise-free beam hit (-1: none).
     """
     laser = spec.laser_pose(robot)
     local = spec.angle_min + spec.angle_increment * np.arange(spec.beams)
-    distance, index = cast_rays((laser.x, laser.y), local + laser.yaw, segments, spec.range_max)
+    distance, index = cast_rays((laser.x, laser.y), local + laser.yaw, scene, spec.range_max)
     ranges = distance.copy()
     if rng is not None:
         if spec.range_noise > 0:

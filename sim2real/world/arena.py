@@ -54,11 +54,9 @@ class Arena:
         raise ArenaError(f"arena {self.name!r} has no zone {name!r}; zones: {[z.name for z in self.zones]}")
 
     @cached_property
-    def segments(self) -> np.ndarray:
-        """Every obstacle edge and the four field walls as segments (n, 4): x0, y0, x1, y1."""
-        rects = (self.bounds, *self.obstacles)
-        corners = np.stack([r.corners() for r in rects])
-        return np.concatenate([corners, np.roll(corners, -1, axis=1)], axis=2).reshape(-1, 4)
+    def rect_array(self) -> np.ndarray:
+        """Obstacles as an (k, 4) array of x_min, y_min, x_max, y_max (for vectorised tests)."""
+        return np.array([[r.x_min, r.y_min, r.x_max, r.y_max] for r in self.obstacles], dtype=float).reshape(-1, 4)
 
     def in_field(self, x: np.ndarray | float, y: np.ndarray | float, margin: float = 0.0) -> np.ndarray:
         """Whether points lie at least ``margin`` metres inside the perimeter wall."""
@@ -66,10 +64,15 @@ class Arena:
 
     def in_obstacle(self, x: np.ndarray | float, y: np.ndarray | float, margin: float = 0.0) -> np.ndarray:
         """Whether points lie inside some obstacle grown by ``margin`` metres (vectorised)."""
-        inside = np.zeros(np.broadcast(np.asarray(x), np.asarray(y)).shape, dtype=bool)
-        for rect in self.obstacles:
-            inside |= rect.inflated(margin).contains(x, y)
-        return inside
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        r = self.rect_array
+        inside = (
+            (x[..., None] >= r[:, 0] - margin)
+            & (x[..., None] <= r[:, 2] + margin)
+            & (y[..., None] >= r[:, 1] - margin)
+            & (y[..., None] <= r[:, 3] + margin)
+        )
+        return inside.any(axis=-1)
 
     def obstacle_at(self, x: float, y: float) -> str | None:
         """Name of an obstacle containing (x, y), or None."""

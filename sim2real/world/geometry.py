@@ -5,7 +5,9 @@ Units are metres and radians. The map frame has x along the long (8 m) side of t
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -98,3 +100,47 @@ def convex_polygons_overlap(a: np.ndarray, b: np.ndarray) -> bool:
         ):
             return False
     return True
+
+
+@dataclass(frozen=True)
+class Boxes:
+    """Oriented boxes for ray casting: centres (k, 2) and half extents (k, 2) in metres, yaw (k,) in radians.
+
+    A ray that starts inside a box (the field itself, seen from within) reports where it leaves the box.
+    """
+
+    centre: np.ndarray
+    half: np.ndarray
+    yaw: np.ndarray
+
+    @classmethod
+    def from_rects(cls, rects: Sequence[Rect]) -> Boxes:
+        """Axis-aligned rectangles as boxes."""
+        centre = np.array([r.centre for r in rects], dtype=float).reshape(-1, 2)
+        half = np.array([[0.5 * (r.x_max - r.x_min), 0.5 * (r.y_max - r.y_min)] for r in rects]).reshape(-1, 2)
+        return cls(centre, half, np.zeros(len(rects)))
+
+    @classmethod
+    def from_corners(cls, corners: Sequence[np.ndarray]) -> Boxes:
+        """Boxes from corner arrays (4, 2) in :func:`box_corners` order."""
+        c = np.asarray(corners, dtype=float).reshape(-1, 4, 2)
+        length_edge, width_edge = c[:, 0] - c[:, 1], c[:, 1] - c[:, 2]
+        half = 0.5 * np.stack([np.linalg.norm(length_edge, axis=1), np.linalg.norm(width_edge, axis=1)], axis=1)
+        return cls(c.mean(axis=1), half, np.arctan2(length_edge[:, 1], length_edge[:, 0]))
+
+    @classmethod
+    def from_poses(cls, poses: Sequence[Any], size: tuple[float, float]) -> Boxes:
+        """Boxes of ``size`` (length along yaw, width) metres centred at ``poses``."""
+        centre = np.array([[p.x, p.y] for p in poses], dtype=float).reshape(-1, 2)
+        half = np.tile(0.5 * np.asarray(size, dtype=float), (len(poses), 1))
+        return cls(centre, half, np.array([p.yaw for p in poses], dtype=float))
+
+    def __add__(self, other: Boxes) -> Boxes:
+        return Boxes(
+            np.concatenate([self.centre, other.centre]),
+            np.concatenate([self.half, other.half]),
+            np.concatenate([self.yaw, other.yaw]),
+        )
+
+    def __len__(self) -> int:
+        return int(self.centre.shape[0])
