@@ -1,0 +1,46 @@
+"""Fault switches of the robot emulator: the failures a real robot behind rosbridge shows.
+
+Every switch can be set on the ``sim2real-emulator`` command line or flipped at run time from a test (plain
+attribute writes; the emulator reads them on every message).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass
+class EmulatorFaults:
+    """What goes wrong on the emulated robot.
+
+    Attributes:
+        drop_after_goals: close every client connection when this many goals have been received (0: never).
+        down_s: after a drop, refuse new connections for this many seconds (inf: rosbridge never comes back).
+        hang_goals: goals never finish on their own (the navigation stack keeps replanning); a cancel ends them.
+        abort_goals: every goal is aborted after its planning time ("valid plan could not be found").
+        stop_scans: no LaserScan messages are published.
+        stale_scans: scans keep arriving but carry the stamp of the moment this switch was set.
+        nan_fraction: fraction of beams whose range is NaN (sent as JSON null); 1 = a blind LiDAR.
+        no_pose: no localisation (pose) messages are published.
+        latency_s: extra delay of every message the emulator sends, seconds.
+    """
+
+    drop_after_goals: int = 0
+    down_s: float = 0.0
+    hang_goals: bool = False
+    abort_goals: bool = False
+    stop_scans: bool = False
+    stale_scans: bool = False
+    nan_fraction: float = 0.0
+    no_pose: bool = False
+    latency_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.drop_after_goals < 0:
+            raise ValueError(f"faults.drop_after_goals = {self.drop_after_goals} must not be negative")
+        if self.down_s < 0:
+            raise ValueError(f"faults.down_s = {self.down_s} must not be negative")
+        if not 0 <= self.nan_fraction <= 1:
+            raise ValueError(f"faults.nan_fraction = {self.nan_fraction} must lie in [0, 1]")
+        if self.latency_s < 0:
+            raise ValueError(f"faults.latency_s = {self.latency_s} must not be negative")
