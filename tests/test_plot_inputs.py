@@ -1,0 +1,147 @@
+"""sim2real-plot input handling: finding runs, malformed files skipped with a warning naming them, grouping."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+import yaml
+
+os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
+
+from sim2real.plotting.groups import group_runs, primary_groups
+from sim2real.plotting.runs import discover_runs, load_run
+from sim2real.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
+
+HEADER = ",".join(EPISODE_COLUMNS)
+
+
+def episode_line(episode: int, reward: float, phase: str = "train", algo: str = "dqn", seed: int = 0) -> str:
+    return f"{episode},{phase},{reward},8.0,10,0,1.0,30.0,0.0,{31.0 * (episode + 1)},{algo},1v1,sim,{seed}"
+
+
+def write_run(
+    run_dir: Path,
+    lines: list[str] | None = None,
+    *,
+    algo: str = "dqn",
+    seed: int = 0,
+    overrides: list[str] | None = None,
+    config_extra: dict | None = None,
+    text: str | None = None,
+) -> Path:
+    """A minimal run dir: config with names and seed, overrides, and episodes.csv from ``lines`` or ``text``."""
+    (run_dir / ".hydra").mkdir(parents=True, exist_ok=True)
+    config = {"algo": {"name": algo, "lr": 0.001}, "case": {"name": "1v1"}, "backend": {"name": "sim"}, "seed": seed}
+    for section, values in (config_extra or {}).items():
+        config[section].update(values)
+    (run_dir / ".hydra" / "config.yaml").write_text(yaml.safe_dump(config))
+    (run_dir / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(overrides or [f"algo={algo}", f"seed={seed}"]))
+    if text is None:
+        text = "\n".join([HEADER, *(lines or [episode_line(0, 1.0), episode_line(1, 2.0)])]) + "\n"
+    (run_dir / "episodes.csv").write_text(text)
+    return run_dir
+
+
+def test_finds_runs_recursively_and_reads_identity(tmp_path: Path) -> None:
+    write_run(tmp_path / "runs" / "a", seed=0)
+    write_run(tmp_path / "multirun" / "2026" / "0", seed=1, algo="random")
+    warn: list[str] = []
+    runs = discover_runs(tmp_path, warn)
+    assert warn == []
+    assert sorted((r.algo, r.seed) for r in runs) == [("dqn", 0), ("random", 1)]
+    assert list(runs[0].train["reward"]) in ([1.0, 2.0],)
+
+
+def test_half_written_last_line_is_dropped_with_a_warning(tmp_path: Path) -> None:
+    text = "\n".join([HEADER, episode_line(0, 1.0), episode_line(1, 2.0), "2,train,3.0,8.0,1"])
+    run_dir = write_run(tmp_path / "r", text=text)
+    warn: list[str] = []
+    run = load_run(run_dir, warn)
+    assert list(run.train["reward"]) == [1.0, 2.0]
+    assert len(warn) == 1 and str(run_dir / "episodes.csv") in warn[0] and "half-written" in warn[0]
+
+
+@pytest.mark.parametrize(
+    ("text", "reason"),
+    [
+        (HEADER + ",extra\n" + episode_line(0, 1.0) + ",5\n", "unknown ['extra']"),
+        (HEADER.replace(",exec_s", "") + "\n", "missing ['exec_s']"),
+        ("", "empty file"),
+        (HEADER + "\n", "no complete episode rows"),
+        (HEADER + "\n" + episode_line(0, 1.0) + ",1,2,3\n" + episode_line(1, 1.0) + "\n", "not a readable CSV"),
+    ],
+    ids=["unknown-column", "missing-column", "empty", "header-only", "ragged-row"],
+)
+def test_malformed_episodes_csv_skips_the_run_naming_the_file(tmp_path: Path, text: str, reason: str) -> None:
+    run_dir = write_run(tmp_path / "bad", text=text)
+    write_run(tmp_path / "good")
+    warn: list[str] = []
+    runs = discover_runs(tmp_path, warn)
+    assert [r.path for r in runs] == [tmp_path / "good"]
+    assert len(warn) == 1
+    assert str(run_dir / "episodes.csv") in warn[0] and reason in warn[0]
+
+
+def test_partial_dirs_are_skipped_naming_the_missing_file(tmp_path: Path) -> None:
+    no_csv = tmp_path / "started"
+    (no_csv / ".hydra").mkdir(parents=True)
+    (no_csv / ".hydra" / "config.yaml").write_text("algo: {name: dqn}\n")
+    no_config = tmp_path / "copied"
+    no_config.mkdir()
+    (no_config / "episodes.csv").write_text(HEADER + "\n" + episode_line(0, 1.0) + "\n")
+    broken = write_run(tmp_path / "broken")
+    (broken / ".hydra" / "config.yaml").write_text("algo: [unclosed\n")
+    warn: list[str] = []
+    assert discover_runs(tmp_path, warn) == []
+    text = "\n".join(warn)
+    assert str(no_csv / "episodes.csv") in text
+    assert str(no_config / ".hydra" / "config.yaml") in text
+    assert str(broken / ".hydra" / "config.yaml") in text and "YAML" in text
+
+
+def test_non_numeric_rows_are_dropped(tmp_path: Path) -> None:
+    run_dir = write_run(tmp_path / "r", lines=[episode_line(0, 1.0), episode_line(1, 2.0).replace(",2.0,", ",oops,")])
+    warn: list[str] = []
+    run = load_run(run_dir, warn)
+    assert list(run.train["reward"]) == [1.0]
+    assert "dropped 1 row" in warn[0]
+
+
+def test_bad_steps_csv_keeps_the_run_without_trajectories(tmp_path: Path) -> None:
+    run_dir = write_run(tmp_path / "r")
+    (run_dir / "steps.csv").write_text(",".join(STEP_COLUMNS[:-1]) + "\n")
+    warn: list[str] = []
+    run = load_run(run_dir, warn)
+    assert run.steps is None
+    assert str(run_dir / "steps.csv") in warn[0] and "trajectories" in warn[0]
+
+
+def test_swept_lr_splits_groups_and_default_merges_with_explicit_value(tmp_path: Path) -> None:
+    write_run(tmp_path / "default", seed=0, overrides=["algo=dqn", "seed=0", "train.episodes=5"])
+    write_run(tmp_path / "explicit", seed=1, overrides=["algo=dqn", "algo.lr=0.001", "seed=1", "train.episodes=9"])
+    write_run(
+        tmp_path / "high", seed=0, overrides=["algo=dqn", "algo.lr=0.1", "seed=0"], config_extra={"algo": {"lr": 0.1}}
+    )
+    groups = group_runs(discover_runs(tmp_path, []))
+    by_variant = {g.key.variant: g.seeds for g in groups}
+    assert by_variant == {(("algo.lr", "0.001"),): [0, 1], (("algo.lr", "0.1"),): [0]}
+    assert [g.key.variant_label for g in primary_groups(groups)] == ["lr=0.001"]
+
+
+def test_warm_start_is_a_flag_and_preset_files_with_another_name_are_variants(tmp_path: Path) -> None:
+    for seed in range(2):
+        write_run(tmp_path / f"cold{seed}", algo="pilco", seed=seed, overrides=["algo=pilco", f"seed={seed}"])
+        write_run(
+            tmp_path / f"warm{seed}",
+            algo="pilco",
+            seed=seed,
+            overrides=["algo=pilco", f"algo.init_from=/runs/sim{seed}", f"seed={seed}"],
+            config_extra={"algo": {"init_from": f"/runs/sim{seed}"}},
+        )
+    write_run(tmp_path / "small", seed=0, overrides=["algo=dqn_real", "seed=0"])
+    groups = group_runs(discover_runs(tmp_path, []))
+    labels = sorted((g.key.algo, g.key.variant_label, len(g.runs)) for g in groups)
+    assert labels == [("dqn", "algo=dqn_real", 1), ("pilco", "", 2), ("pilco", "warm-started", 2)]
+    assert [g.key.variant_label for g in primary_groups(groups) if g.key.algo == "pilco"] == [""]
