@@ -8,7 +8,7 @@ BIN    := $(VENV)/bin
 TORCH_SPEC ?= torch==2.13.0
 ARGS ?=
 
-.PHONY: train test lint bench clean
+.PHONY: train test lint bench bench-dqn clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +28,9 @@ lint: $(BIN)/.installed
 
 bench: $(BIN)/.installed
 	$(BIN)/python scripts/bench_sim.py
+
+bench-dqn: $(BIN)/.installed
+	$(BIN)/python scripts/bench_dqn.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

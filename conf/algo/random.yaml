@@ -1,0 +1,2 @@
+# Uniformly random moves: the floor every learner must beat.
+name: random

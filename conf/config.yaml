@@ -1,0 +1,33 @@
+# sim2real-train: the primary config. Every key is overridable on the command line (key=value).
+# The schema is sim2real.config.schema.TrainConfig; each group is validated against its dataclass.
+defaults:
+  - train_schema
+  - arena: icra2019
+  - case: 1v2
+  - optional backend_schema@backend: ${backend}
+  - backend: sim
+  - detection: default
+  - optional algo_schema@algo: ${algo}
+  - algo: dqn
+  - override hydra/help: sim2real
+  - _self_
+
+seed: 0
+train:
+  episodes: 400          # training episodes
+eval:
+  episodes: 10           # one-episode tests of the final greedy policy after training (0: none)
+resume: null             # sim2real-train resume=<run dir> continues a stopped run
+output:
+  progress: true         # tqdm bar on a terminal; plain lines (every log_every episodes) otherwise
+  log_every: 10
+torch_threads: 1
+
+hydra:
+  run:
+    dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${algo.name}_${case.name}_${backend.name}_s${seed}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}_${algo.name}_${case.name}_${backend.name}_s${seed}
+  job:
+    chdir: false

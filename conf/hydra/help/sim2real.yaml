@@ -1,0 +1,21 @@
+# sim2real-train --help
+app_name: sim2real-train
+header: |
+  sim2real-train: train one algorithm on one case and backend, then test its greedy policy.
+  Writes episodes.csv, steps.csv, checkpoint.pt and .hydra/ into the run dir (outputs/runs/... or outputs/multirun/...).
+footer: |
+  Examples:
+    sim2real-train algo=pilco case=1v2
+    sim2real-train algo=dqn case=1v1 backend=twin seed=3 train.episodes=100
+    sim2real-train -m algo=dqn algo.lr=0.001,0.01,0.1 'seed=range(7)'
+    sim2real-train -m hydra/launcher=joblib algo=dqn 'seed=range(8)'
+    sim2real-train resume=outputs/runs/<date>/<time>_dqn_1v2_sim_s0
+  --cfg job prints the composed config; --info defaults shows where each part comes from.
+  Hydra's own options: sim2real-train --hydra-help
+template: |
+  ${hydra.help.header}
+  == Config groups (group=option; *_schema groups hold the validation schemas) ==
+  $APP_CONFIG_GROUPS
+  == Config (override any key: key=value) ==
+  $CONFIG
+  ${hydra.help.footer}

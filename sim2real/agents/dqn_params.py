@@ -1,0 +1,47 @@
+"""Settings of Deep Q-Learning (``conf/algo/dqn.yaml``); a light module (no torch) so config errors come fast."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class DQNParams:
+    """Deep Q-Learning (Mnih et al. 2015) through tianshou 2.0.1, the paper's settings by default.
+
+    Every field is overridable as ``algo.<field>=...``.
+    """
+
+    name: str = "dqn"
+    #: hidden layer widths of the Q-network (ReLU); the paper: [128, 128] in simulation, [16, 16] on the robot
+    hidden_sizes: list[int] = field(default_factory=lambda: [128, 128])
+    eps_train: float = 0.1  #: epsilon-greedy exploration probability while training
+    eps_test: float = 0.0  #: exploration probability in test episodes (0: greedy)
+    lr: float = 1e-3  #: Adam learning rate
+    gamma: float = 0.9  #: discount factor
+    buffer_size: int = 20000  #: replay buffer capacity, transitions
+    batch_size: int = 64  #: transitions sampled (with replacement while the buffer is small) per update
+    updates_per_step: int = 1  #: gradient updates per environment step
+    learning_starts: int = 1  #: transitions in the buffer before the first update
+    target_update_freq: int = 0  #: updates between target-network syncs; 0 = no target network
+    is_double: bool = False  #: Double DQN (only meaningful with a target network)
+    huber_loss_delta: float | None = None  #: None = MSE TD loss
+
+    def __post_init__(self) -> None:
+        if self.name != "dqn":
+            raise ValueError(f"algo.name = {self.name!r} must be 'dqn' for these parameters")
+        if not self.hidden_sizes or min(self.hidden_sizes) < 1:
+            raise ValueError(f"algo.hidden_sizes = {list(self.hidden_sizes)} must be positive layer widths")
+        for key in ("eps_train", "eps_test", "gamma"):
+            if not 0.0 <= getattr(self, key) <= 1.0:
+                raise ValueError(f"algo.{key} = {getattr(self, key)} must lie in [0, 1]")
+        if self.lr <= 0:
+            raise ValueError(f"algo.lr = {self.lr} must be positive")
+        for key in ("buffer_size", "batch_size", "learning_starts"):
+            if getattr(self, key) < 1:
+                raise ValueError(f"algo.{key} = {getattr(self, key)} must be at least 1")
+        for key in ("updates_per_step", "target_update_freq"):
+            if getattr(self, key) < 0:
+                raise ValueError(f"algo.{key} = {getattr(self, key)} must not be negative")
+        if self.huber_loss_delta is not None and self.huber_loss_delta <= 0:
+            raise ValueError(f"algo.huber_loss_delta = {self.huber_loss_delta} must be positive or null")

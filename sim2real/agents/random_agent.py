@@ -1,0 +1,56 @@
+"""Uniformly random moves (``algo=random``): the floor every learner must beat."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+
+@dataclass
+class RandomParams:
+    """``conf/algo/random.yaml``: no settings besides the name."""
+
+    name: str = "random"
+
+    def __post_init__(self) -> None:
+        if self.name != "random":
+            raise ValueError(f"algo.name = {self.name!r} must be 'random' for these parameters")
+
+
+class RandomAgent:
+    """Picks every action uniformly from its own generator; learns nothing."""
+
+    def __init__(self, n_actions: int, seed: int) -> None:
+        self.n_actions = n_actions
+        self.rng = np.random.default_rng(seed)
+
+    def act(self, obs: np.ndarray, explore: bool) -> int:
+        return int(self.rng.integers(self.n_actions))
+
+    def observe(
+        self,
+        obs: np.ndarray,
+        action: int,
+        reward: float,
+        next_obs: np.ndarray,
+        terminated: bool,
+        truncated: bool,
+    ) -> None:
+        """Nothing to learn."""
+
+    def end_episode(self) -> dict[str, float]:
+        return {}
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"rng": self.rng.bit_generator.state}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.rng.bit_generator.state = state["rng"]
+
+
+def make_agent(params: RandomParams, env: gym.Env, seed: int) -> RandomAgent:
+    """A random agent over ``env``'s Discrete action space."""
+    return RandomAgent(int(env.action_space.n), seed)

@@ -1,0 +1,110 @@
+"""Checkpoints of a run (``<run dir>/checkpoint.pt``), written atomically after every episode, and RNG state.
+
+A checkpoint holds everything needed to continue exactly where the last finished episode left off: the agent's
+``state_dict()`` (weights, optimiser, replay buffer or data set, its own generators), the python / numpy / torch
+global generators, the environment's generator, the position in the run (phase, next episode), the cumulative
+clocks, and the byte sizes of ``episodes.csv``, ``steps.csv`` and ``diagnostics.jsonl`` at that point (rows
+written after it are dropped on resume). The file is written with ``torch.save`` and read with
+``torch.load(weights_only=False)``: it holds pickled Python objects, so load only checkpoints you trust.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+CHECKPOINT_NAME = "checkpoint.pt"
+FORMAT_VERSION = 1
+
+
+@dataclass
+class RunPosition:
+    """Where a run stands after its last finished episode.
+
+    Attributes:
+        phase: ``train`` or ``test``: the phase of the next episode (``done`` when the run has finished).
+        episode: index of the next episode within ``phase``.
+        wall_s: cumulative compute_s + exec_s since training began, seconds.
+        compute_s: cumulative compute time, seconds.
+        exec_s: cumulative execution time, seconds.
+        episodes_bytes: size of episodes.csv after the last finished episode.
+        steps_bytes: size of steps.csv after the last finished episode.
+        diagnostics_bytes: size of diagnostics.jsonl after the last finished episode.
+    """
+
+    phase: str = "train"
+    episode: int = 0
+    wall_s: float = 0.0
+    compute_s: float = 0.0
+    exec_s: float = 0.0
+    episodes_bytes: int = 0
+    steps_bytes: int = 0
+    diagnostics_bytes: int = 0
+
+
+def seed_everything(seed: int) -> None:
+    """Seed python's ``random``, numpy's global generator (tianshou explores with it) and torch."""
+    import torch
+
+    random.seed(seed)
+    np.random.seed(seed % 2**32)
+    torch.manual_seed(seed)
+
+
+def capture_rng(env: gym.Env) -> dict[str, Any]:
+    """The state of every global generator and of ``env``'s ``np_random``."""
+    import torch
+
+    return {
+        "python": random.getstate(),
+        "numpy": np.random.get_state(),
+        "torch": torch.get_rng_state(),
+        "env": env.unwrapped.np_random.bit_generator.state,
+    }
+
+
+def restore_rng(env: gym.Env, state: dict[str, Any]) -> None:
+    """Undo :func:`capture_rng`: the generators continue exactly where they were."""
+    import torch
+
+    random.setstate(state["python"])
+    np.random.set_state(state["numpy"])
+    torch.set_rng_state(state["torch"])
+    generator = np.random.Generator(getattr(np.random, state["env"]["bit_generator"])())
+    generator.bit_generator.state = state["env"]
+    env.unwrapped.np_random = generator
+
+
+def save_checkpoint(run_dir: Path, position: RunPosition, agent_state: dict[str, Any], rng: dict[str, Any]) -> Path:
+    """Write the checkpoint atomically (temporary file, fsync, rename); returns its path."""
+    path = Path(run_dir) / CHECKPOINT_NAME
+    tmp = path.with_name(f".{CHECKPOINT_NAME}.tmp")  # hidden: not matched by checkpoint* globs
+    import torch
+
+    payload = {"format": FORMAT_VERSION, "position": asdict(position), "agent": agent_state, "rng": rng}
+    with tmp.open("wb") as file:
+        torch.save(payload, file)
+        file.flush()
+        os.fsync(file.fileno())
+    os.replace(tmp, path)
+    return path
+
+
+def load_checkpoint(run_dir: Path) -> dict[str, Any] | None:
+    """The checkpoint of ``run_dir`` (``position`` as a :class:`RunPosition`), or None when there is none yet."""
+    path = Path(run_dir) / CHECKPOINT_NAME
+    if not path.is_file():
+        return None
+    import torch
+
+    payload = torch.load(path, map_location="cpu", weights_only=False)  # written by save_checkpoint for this run
+    if payload.get("format") != FORMAT_VERSION:
+        raise RuntimeError(f"{path}: checkpoint format {payload.get('format')} is not {FORMAT_VERSION}")
+    payload["position"] = RunPosition(**payload["position"])
+    return payload

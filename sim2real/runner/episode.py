@@ -1,0 +1,107 @@
+"""One episode of any algorithm: the single loop that every agent and backend goes through, with its clocks.
+
+Clocks (seconds):
+
+- ``compute_s``: wall time measured with ``time.perf_counter`` inside the agent's ``act``, ``observe`` and
+  ``end_episode``: deciding and learning.
+- ``exec_s``: the sum of the environment's ``info["exec_s"]``: the robot's execution time (simulators: the
+  modelled robot clock divided by their real_time_factor; a real robot: measured). The simulator's own
+  computation is not counted: it stands in for a robot.
+- ``reset_s``: bringing the robot back to the start: measured wall time of ``env.reset`` on a backend that
+  measures time (a real robot), else the reset's modelled ``info["exec_s"]`` (simulators: 0, the modelled
+  reset is free). Not part of ``exec_s`` or ``wall_s``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from sim2real.agents.base import Agent
+
+
+@dataclass
+class EpisodeResult:
+    """What one episode produced: totals for episodes.csv and one dict per iteration for steps.csv."""
+
+    reward: float = 0.0
+    n_iterations: int = 0
+    failed_moves: int = 0
+    compute_s: float = 0.0
+    exec_s: float = 0.0
+    reset_s: float = 0.0
+    diagnostics: dict[str, float] = field(default_factory=dict)
+
+
+def step_row(t: int, action: int, obs: np.ndarray, reward: float, info: dict[str, Any]) -> dict[str, Any]:
+    """The steps.csv fields of one iteration (episode and phase are added by the caller)."""
+    return {
+        "t": t,
+        "action": action,
+        "est_x": float(obs[0]),
+        "est_y": float(obs[1]),
+        "true_x": float(info.get("true_x", float("nan"))),
+        "true_y": float(info.get("true_y", float("nan"))),
+        "detected": round(float(obs[-1])),
+        "true_visible": int(info.get("true_visible", -1)),
+        "reward": float(reward),
+        "reached": bool(info.get("reached", True)),
+        "exec_s": float(info.get("exec_s", 0.0)),
+    }
+
+
+def _reset(env: gym.Env, seed: int | None) -> tuple[np.ndarray, float]:
+    """Reset ``env``; returns the first observation and reset_s (see the module docstring)."""
+    start = time.perf_counter()
+    obs, info = env.reset(seed=seed)
+    measured = time.perf_counter() - start
+    backend = getattr(env.unwrapped, "backend", None)
+    return obs, measured if getattr(backend, "measures_time", False) else float(info.get("exec_s", 0.0))
+
+
+def run_episode(
+    env: gym.Env,
+    agent: Agent,
+    learn: bool,
+    seed: int | None = None,
+    on_step: Callable[[dict[str, Any]], None] | None = None,
+) -> EpisodeResult:
+    """Run one episode until the env terminates or truncates.
+
+    Args:
+        env: the environment (reset here, with ``seed`` when given).
+        agent: explores and learns (``observe``, ``end_episode``) when ``learn``; acts greedily otherwise.
+        learn: True for training episodes, False for test episodes.
+        seed: passed to ``env.reset`` (the first episode of a run only).
+        on_step: called with each iteration's :func:`step_row` as soon as it finishes.
+    """
+    result = EpisodeResult()
+    obs, result.reset_s = _reset(env, seed)
+    done = False
+    while not done:
+        start = time.perf_counter()
+        action = int(agent.act(obs, explore=learn))
+        result.compute_s += time.perf_counter() - start
+        next_obs, reward, terminated, truncated, info = env.step(action)
+        if learn:
+            start = time.perf_counter()
+            agent.observe(obs, action, float(reward), next_obs, bool(terminated), bool(truncated))
+            result.compute_s += time.perf_counter() - start
+        row = step_row(result.n_iterations, action, next_obs, float(reward), info)
+        result.exec_s += row["exec_s"]
+        result.reward += float(reward)
+        result.failed_moves += 0 if row["reached"] else 1
+        result.n_iterations += 1
+        if on_step is not None:
+            on_step(row)
+        obs, done = next_obs, bool(terminated or truncated)
+    if learn:
+        start = time.perf_counter()
+        result.diagnostics = dict(agent.end_episode() or {})
+        result.compute_s += time.perf_counter() - start
+    return result

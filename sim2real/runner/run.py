@@ -1,0 +1,205 @@
+"""A whole run: training episodes, then test episodes, with CSV rows, checkpoints and progress.
+
+Files in the run dir: ``episodes.csv`` (one row per episode, flushed as it ends), ``steps.csv`` (one row per
+iteration), ``diagnostics.jsonl`` (what the agent's ``end_episode`` reported, one JSON object per training
+episode), ``checkpoint.pt`` (after every episode). :func:`run_training` continues from the checkpoint when
+asked to resume; an interruption (Ctrl-C, :class:`~sim2real.backends.base.RobotUnavailable`) keeps every finished
+episode, drops the partial one and raises :class:`RunStopped`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from sim2real.agents.base import Agent
+from sim2real.backends.base import RobotUnavailable
+from sim2real.runner.checkpoint import (
+    RunPosition,
+    capture_rng,
+    load_checkpoint,
+    restore_rng,
+    save_checkpoint,
+)
+from sim2real.runner.csvlog import CsvTable, JsonLines, truncate_file
+from sim2real.runner.episode import EpisodeResult, run_episode
+from sim2real.runner.progress import Progress
+from sim2real.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
+
+EPISODES_CSV = "episodes.csv"
+STEPS_CSV = "steps.csv"
+DIAGNOSTICS_JSONL = "diagnostics.jsonl"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """What to run and how to label it.
+
+    Attributes:
+        run_dir: where the CSVs and the checkpoint go.
+        train_episodes: training episodes (explore and learn).
+        eval_episodes: test episodes of the greedy policy afterwards, each a one-episode test.
+        seed: the run's seed (seeds the env's first reset; the caller seeds the global generators).
+        labels: the ``algo``, ``case``, ``backend`` and ``seed`` columns.
+        optimal_reward: the oracle's optimum of the case, for the ``optimal_reward`` column.
+        progress: show progress per episode; ``log_every``: plain-line interval without a terminal.
+    """
+
+    run_dir: Path
+    train_episodes: int
+    eval_episodes: int
+    seed: int
+    labels: dict[str, Any]
+    optimal_reward: float
+    progress: bool = True
+    log_every: int = 10
+
+
+class RunStopped(RuntimeError):
+    """The run stopped before its end; finished episodes are saved. ``exit_code`` for the CLI."""
+
+    def __init__(self, message: str, exit_code: int) -> None:
+        super().__init__(message)
+        self.exit_code = exit_code
+
+
+def _phases(spec: RunSpec) -> list[tuple[str, int]]:
+    return [("train", spec.train_episodes), ("test", spec.eval_episodes)]
+
+
+@dataclass
+class RunFiles:
+    """The open output files of a run."""
+
+    episodes: CsvTable
+    steps: CsvTable
+    diagnostics: JsonLines
+
+    def sizes(self) -> dict[str, int]:
+        """Current byte sizes, as :class:`RunPosition` fields."""
+        return {
+            "episodes_bytes": self.episodes.size_bytes(),
+            "steps_bytes": self.steps.size_bytes(),
+            "diagnostics_bytes": self.diagnostics.size_bytes(),
+        }
+
+    def close(self) -> None:
+        for file in (self.episodes, self.steps, self.diagnostics):
+            file.close()
+
+
+def _sizes(position: RunPosition) -> tuple[int, int, int]:
+    """Checkpointed sizes of episodes.csv, steps.csv and diagnostics.jsonl, bytes."""
+    return position.episodes_bytes, position.steps_bytes, position.diagnostics_bytes
+
+
+def _open_files(run_dir: Path, position: RunPosition | None) -> RunFiles:
+    """New files (``position`` None) or the existing ones cut back to ``position``'s sizes."""
+    sizes = (None, None, None) if position is None else _sizes(position)
+    return RunFiles(
+        CsvTable(run_dir / EPISODES_CSV, EPISODE_COLUMNS, resume_bytes=sizes[0]),
+        CsvTable(run_dir / STEPS_CSV, STEP_COLUMNS, resume_bytes=sizes[1]),
+        JsonLines(run_dir / DIAGNOSTICS_JSONL, resume_bytes=sizes[2]),
+    )
+
+
+def _truncate_files(run_dir: Path, position: RunPosition) -> None:
+    for name, size in zip((EPISODES_CSV, STEPS_CSV, DIAGNOSTICS_JSONL), _sizes(position), strict=True):
+        if (run_dir / name).exists():
+            truncate_file(run_dir / name, size)
+
+
+def _start(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> tuple[RunPosition, RunFiles]:
+    """Open the files and the position: fresh, or from the checkpoint (restoring agent and RNG states)."""
+    checkpoint = load_checkpoint(spec.run_dir) if resume else None
+    if checkpoint is None:
+        files = _open_files(spec.run_dir, None)
+        return RunPosition(**files.sizes()), files
+    position: RunPosition = checkpoint["position"]
+    agent.load_state_dict(checkpoint["agent"])
+    restore_rng(env, checkpoint["rng"])
+    if not (spec.run_dir / DIAGNOSTICS_JSONL).exists():  # a checkpoint from before diagnostics.jsonl existed
+        (spec.run_dir / DIAGNOSTICS_JSONL).touch()
+    return position, _open_files(spec.run_dir, position)
+
+
+def _episode_row(spec: RunSpec, phase: str, episode: int, result: EpisodeResult, wall_s: float) -> dict[str, Any]:
+    return {
+        "episode": episode,
+        "phase": phase,
+        "reward": result.reward,
+        "optimal_reward": spec.optimal_reward,
+        "n_iterations": result.n_iterations,
+        "failed_moves": result.failed_moves,
+        "compute_s": result.compute_s,
+        "exec_s": result.exec_s,
+        "reset_s": result.reset_s,
+        "wall_s": wall_s,
+        **spec.labels,
+    }
+
+
+def _advance(position: RunPosition, spec: RunSpec) -> None:
+    """Move ``position`` past the finished episode (to the next phase, or ``done``)."""
+    position.episode += 1
+    lengths = dict(_phases(spec))
+    while position.phase != "done" and position.episode >= lengths[position.phase]:
+        position.phase = "test" if position.phase == "train" else "done"
+        position.episode = 0
+
+
+def _stop(spec: RunSpec, files: RunFiles, start: RunPosition, reason: str, code: int) -> RunStopped:
+    """Close the files, cut them back to the last checkpoint (or to ``start``: dropping the partial episode) and
+    build the error. The checkpoint on disk is the truth: it may be newer than the loop's last in-memory state."""
+    files.close()
+    checkpoint = load_checkpoint(spec.run_dir)
+    position = checkpoint["position"] if checkpoint else start
+    _truncate_files(spec.run_dir, position)
+    kept = f"episodes before {position.phase} {position.episode} are kept" if checkpoint else "no episode had finished"
+    message = f"{reason}; {kept}. Continue with: sim2real-train resume={spec.run_dir}"
+    return RunStopped(message, code)
+
+
+def run_training(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool = False) -> RunPosition:
+    """Run (or continue) the whole run; returns the final position (phase ``done``).
+
+    Raises:
+        RunStopped: on Ctrl-C (exit code 130) or when the robot becomes unavailable (exit code 3).
+    """
+    position, files = _start(spec, env, agent, resume)
+    start = dataclasses.replace(position)
+    total = spec.train_episodes + spec.eval_episodes
+    done = position.episode + (spec.train_episodes if position.phase == "test" else 0)
+    progress = Progress(total, total if position.phase == "done" else done, spec.progress, spec.log_every)
+    try:
+        while position.phase != "done":
+            phase, episode = position.phase, position.episode
+            first = phase == "train" and episode == 0
+            seed = spec.seed if first else None
+
+            def on_step(row: dict[str, Any], phase: str = phase, episode: int = episode) -> None:
+                files.steps.write({"episode": episode, "phase": phase, **row})
+
+            result = run_episode(env, agent, learn=phase == "train", seed=seed, on_step=on_step)
+            position.compute_s += result.compute_s
+            position.exec_s += result.exec_s
+            position.wall_s += result.compute_s + result.exec_s
+            files.episodes.write(_episode_row(spec, phase, episode, result, position.wall_s))
+            if phase == "train":
+                files.diagnostics.write({"phase": phase, "episode": episode, **result.diagnostics})
+            position = dataclasses.replace(position, **files.sizes())
+            _advance(position, spec)
+            save_checkpoint(spec.run_dir, position, agent.state_dict(), capture_rng(env))
+            progress.update(phase, episode, result.reward, position.compute_s, position.exec_s)
+    except KeyboardInterrupt:
+        raise _stop(spec, files, start, "interrupted (Ctrl-C)", 130) from None
+    except RobotUnavailable as err:
+        raise _stop(spec, files, start, f"the robot is unavailable: {err}", 3) from err
+    finally:
+        progress.close()
+    files.close()
+    return position

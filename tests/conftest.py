@@ -1,0 +1,46 @@
+"""Shared test set-up: no numba compiles, and helpers running sim2real-train in-process or in a subprocess."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # before anything imports numba (tianshou)
+
+TRAIN = [sys.executable, "-c", "from sim2real.cli.train import main; main()"]
+
+
+def subprocess_env() -> dict[str, str]:
+    """Environment for CLI subprocesses: no JIT compiles, unbuffered output."""
+    return {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONUNBUFFERED": "1"}
+
+
+@pytest.fixture
+def run_train(tmp_path):
+    """Run ``sim2real-train ARGS`` in a subprocess in ``tmp_path`` (bounded by ``timeout`` s)."""
+
+    def run(args: list[str], timeout: float = 120) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            [*TRAIN, *args], cwd=tmp_path, env=subprocess_env(), capture_output=True, text=True, timeout=timeout
+        )
+
+    return run
+
+
+@pytest.fixture
+def train_cli(monkeypatch, tmp_path):
+    """Call ``sim2real-train ARGS`` in this process (cwd ``tmp_path``); returns the exit code (0 when it returns)."""
+    from sim2real.cli.train import main
+
+    monkeypatch.chdir(tmp_path)
+
+    def run(args: list[str]) -> int:
+        monkeypatch.setattr(sys, "argv", ["sim2real-train", *args])
+        try:
+            main()
+        except SystemExit as exit_:
+            return exit_.code if isinstance(exit_.code, int) else 1
+        return 0
+
+    return run

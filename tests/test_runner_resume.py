@@ -1,0 +1,68 @@
+"""Checkpoint and resume: a run killed at any moment continues to the same rows as one that never stopped."""
+
+import signal
+import subprocess
+import time
+
+import pandas as pd
+import pytest
+from conftest import TRAIN, subprocess_env
+
+TIMED = ["compute_s", "wall_s"]  # measured clocks: the only columns that differ between two runs
+ARGS = ["algo=dqn", "algo.hidden_sizes=[32,32]", "backend=twin", "seed=7", "train.episodes=12", "eval.episodes=3"]
+
+
+def read(run_dir):
+    episodes = pd.read_csv(run_dir / "episodes.csv")
+    return episodes.drop(columns=TIMED), pd.read_csv(run_dir / "steps.csv"), episodes
+
+
+def start(run_dir, cwd) -> subprocess.Popen:
+    return subprocess.Popen(
+        [*TRAIN, *ARGS, f"hydra.run.dir={run_dir}"],
+        cwd=cwd, env=subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+
+
+def wait_for_rows(path, lines: int, process: subprocess.Popen, timeout: float = 90) -> None:
+    """Wait until ``path`` has at least ``lines`` lines (header included)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.is_file() and path.read_text().count("\n") >= lines:
+            return
+        assert process.poll() is None, process.communicate()
+        time.sleep(0.01)
+    pytest.fail(f"{path} did not reach {lines} lines in {timeout} s")
+
+
+def test_sigkill_mid_episode_then_resume_gives_the_uninterrupted_rows(train_cli, tmp_path):
+    reference_dir, run_dir = tmp_path / "reference", tmp_path / "run"
+    reference = start(reference_dir, tmp_path)  # the same seed, never interrupted, running alongside
+    process = start(run_dir, tmp_path)
+    wait_for_rows(run_dir / "steps.csv", 1 + 4 * 10 + 3, process)  # 4 episodes and 3 steps into the fifth
+    process.send_signal(signal.SIGKILL)
+    process.communicate(timeout=30)
+    assert len(pd.read_csv(run_dir / "episodes.csv")) < 15, "the run ended before it was killed"
+    assert len(pd.read_csv(run_dir / "steps.csv")) % 10 != 0  # killed mid-episode: a partial episode on disk
+    assert train_cli([f"resume={run_dir}"]) == 0  # in this process: quicker, same code path
+    _, err = reference.communicate(timeout=120)
+    assert reference.returncode == 0, err
+    expected_episodes, expected_steps, _ = read(reference_dir)
+    episodes, steps, raw = read(run_dir)
+    pd.testing.assert_frame_equal(episodes, expected_episodes)
+    pd.testing.assert_frame_equal(steps, expected_steps)
+    assert (raw["wall_s"].diff().dropna() > 0).all()  # the restored clock keeps counting up
+    diagnostics = [(d / "diagnostics.jsonl").read_text() for d in (run_dir, reference_dir)]
+    assert diagnostics[0] == diagnostics[1]  # DQN's losses too: the same updates on the same batches
+
+    before = [(run_dir / name).read_bytes() for name in ("episodes.csv", "steps.csv")]
+    assert train_cli([f"resume={run_dir}"]) == 0  # resuming a finished run changes nothing
+    assert [(run_dir / name).read_bytes() for name in ("episodes.csv", "steps.csv")] == before
+
+
+def test_resume_refuses_config_changes(run_train, tmp_path):
+    (tmp_path / "run" / ".hydra").mkdir(parents=True)
+    (tmp_path / "run" / ".hydra" / "config.yaml").write_text("seed: 0\n")
+    result = run_train([f"resume={tmp_path / 'run'}", "algo.lr=0.1"], timeout=60)
+    assert result.returncode == 2
+    assert "keeps the run's own config" in result.stderr
