@@ -139,17 +139,17 @@ class ArenaEnv(gym.Env):
     def _observe(self, outcome: MoveOutcome) -> tuple[np.ndarray, int, dict[str, Any]]:
         detection = self.detect(outcome)
         n_detected = min(detection.count, self.slots)
-        slots = np.full((self.slots, 2), PAD)
+        obs = np.full(self.observation_space.shape, PAD, dtype=np.float32)
+        pose = outcome.estimated_pose
+        obs[0], obs[1], obs[-1] = pose.x, pose.y, n_detected
         if detection.count:
             order = np.argsort(detection.positions[:, 0], kind="stable")[: self.slots]
-            slots[: order.size] = detection.positions[order]
-        pose = outcome.estimated_pose
-        obs = np.concatenate([[pose.x, pose.y], slots.ravel(), [n_detected]]).astype(np.float32)
-        obs = np.clip(obs, self.observation_space.low, self.observation_space.high)
+            obs[2 : 2 + 2 * order.size] = detection.positions[order].ravel()
+        np.minimum(np.maximum(obs, self.observation_space.low, out=obs), self.observation_space.high, out=obs)
         truth = outcome.true_pose
         info = {
-            "true_x": truth.x if truth else float("nan"),
-            "true_y": truth.y if truth else float("nan"),
+            "true_x": float(truth.x) if truth else float("nan"),
+            "true_y": float(truth.y) if truth else float("nan"),
             "true_visible": -1 if outcome.true_visible is None else int(outcome.true_visible),
             "robot_s": float(outcome.robot_s),
             "exec_s": float(outcome.robot_s / self.backend.real_time_factor),
