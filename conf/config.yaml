@@ -8,13 +8,13 @@ defaults:
   - backend: sim
   - detection: default
   - optional algo_schema@algo: ${algo}
-  - algo: dqn
+  - algo: pilco
   - override hydra/help: sim2real
   - _self_
 
 seed: 0
 train:
-  episodes: 400          # training episodes
+  episodes: ${algo.train_episodes}  # training episodes (default: the algorithm's own, DQL 400, Deep PILCO 30)
 eval:
   episodes: 10           # one-episode tests of the final greedy policy after training (0: none)
 resume: null             # sim2real-train resume=<run dir> continues a stopped run

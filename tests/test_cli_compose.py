@@ -22,10 +22,16 @@ def compose_train(overrides: list[str], hydra_config: bool = False):
         return compose("config", overrides=overrides, return_hydra_config=hydra_config)
 
 
-def test_defaults_are_the_paper_settings():
+def test_defaults_train_deep_pilco_and_each_algorithm_sets_its_episodes():
     cfg = compose_train([])
-    assert (cfg.arena.name, cfg.case.name, cfg.backend.name, cfg.algo.name) == ("icra2019", "1v2", "sim", "dqn")
-    assert (cfg.eval.episodes, cfg.resume, cfg.torch_threads) == (10, None, 1)
+    assert (cfg.arena.name, cfg.case.name, cfg.backend.name, cfg.algo.name) == ("icra2019", "1v2", "sim", "pilco")
+    assert (cfg.train.episodes, cfg.eval.episodes, cfg.resume, cfg.torch_threads) == (30, 10, None, 1)
+    assert compose_train(["algo=dqn"]).train.episodes == 400
+    assert compose_train(["algo=dqn", "train.episodes=7"]).train.episodes == 7
+
+
+def test_dqn_defaults_are_the_paper_settings():
+    cfg = compose_train(["algo=dqn"])
     params = validate(cfg)["algo"]
     assert params == DQNParams()  # the yaml and the dataclass defaults agree
     assert (params.hidden_sizes, params.eps_train, params.lr, params.gamma, params.buffer_size) == (

@@ -44,7 +44,7 @@ def test_unknown_option_lists_the_available_ones(train_cli, capsys):
 
 
 def test_exit_code_and_message_from_the_real_process(run_train, tmp_path):
-    result = run_train(["algo.lr=-1", f"hydra.run.dir={tmp_path / 'run'}"], timeout=60)
+    result = run_train(["algo=dqn", "algo.lr=-1", f"hydra.run.dir={tmp_path / 'run'}"], timeout=60)
     assert result.returncode == 2
     assert "configuration error" in result.stderr and "algo.lr = -1.0 must be positive" in result.stderr
     assert not (tmp_path / "run").exists()

@@ -53,7 +53,7 @@ class VanishingRobot:
 
 
 def test_columns_add_up(tmp_path):
-    episodes, steps = train(tmp_path / "run", "algo.hidden_sizes=[16,16]", "backend=twin", "train.episodes=4",
+    episodes, steps = train(tmp_path / "run", "algo=dqn", "algo.hidden_sizes=[16,16]", "backend=twin", "train.episodes=4",
                             "eval.episodes=2")  # fmt: skip
     per_episode = steps.groupby(["phase", "episode"], sort=False)
     assert np.allclose(per_episode["exec_s"].sum().to_numpy(), episodes["exec_s"], atol=1e-5)
@@ -71,7 +71,7 @@ def test_columns_add_up(tmp_path):
 
 
 def test_same_seed_same_rows_other_seed_other_rows(tmp_path):
-    args = ["algo.hidden_sizes=[16,16]", "train.episodes=3", "eval.episodes=1"]
+    args = ["algo=dqn", "algo.hidden_sizes=[16,16]", "train.episodes=3", "eval.episodes=1"]
     a, a_steps = train(tmp_path / "a", "seed=11", *args)
     b, b_steps = train(tmp_path / "b", "seed=11", *args)
     _, c_steps = train(tmp_path / "c", "seed=12", *args)

@@ -1,5 +1,6 @@
 # Deep Q-Learning through tianshou 2.0.1 with the paper's settings (schema: sim2real.agents.dqn_params.DQNParams).
 name: dqn
+train_episodes: 400           # the default of train.episodes for this algorithm
 hidden_sizes: [128, 128]   # two hidden layers of ReLU units (the real robot used 16: algo=dqn_real)
 eps_train: 0.1             # epsilon-greedy exploration while training
 eps_test: 0.0              # epsilon in test episodes (0: greedy)

@@ -13,6 +13,8 @@ class DQNParams:
     """
 
     name: str = "dqn"
+    #: default of ``train.episodes`` for this algorithm (the paper stopped its real-robot DQL runs after 400)
+    train_episodes: int = 400
     #: hidden layer widths of the Q-network (ReLU); the paper: [128, 128] in simulation, [16, 16] on the robot
     hidden_sizes: list[int] = field(default_factory=lambda: [128, 128])
     eps_train: float = 0.1  #: epsilon-greedy exploration probability while training
@@ -30,6 +32,8 @@ class DQNParams:
     def __post_init__(self) -> None:
         if self.name != "dqn":
             raise ValueError(f"algo.name = {self.name!r} must be 'dqn' for these parameters")
+        if self.train_episodes < 1:
+            raise ValueError(f"algo.train_episodes = {self.train_episodes} must be at least 1")
         if not self.hidden_sizes or min(self.hidden_sizes) < 1:
             raise ValueError(f"algo.hidden_sizes = {list(self.hidden_sizes)} must be positive layer widths")
         for key in ("eps_train", "eps_test", "gamma"):

@@ -14,10 +14,14 @@ class RandomParams:
     """``conf/algo/random.yaml``: no settings besides the name."""
 
     name: str = "random"
+    #: default of ``train.episodes`` for this algorithm (as many as DQL)
+    train_episodes: int = 400
 
     def __post_init__(self) -> None:
         if self.name != "random":
             raise ValueError(f"algo.name = {self.name!r} must be 'random' for these parameters")
+        if self.train_episodes < 1:
+            raise ValueError(f"algo.train_episodes = {self.train_episodes} must be at least 1")
 
 
 class RandomAgent:

@@ -35,7 +35,7 @@ from sim2real.world.case import Case
 class TrainSection:
     """``train.*``: the training phase."""
 
-    episodes: int = 400  #: training episodes (the paper stopped its real-robot DQL runs after 400)
+    episodes: int = 400  #: training episodes; the config defaults it to ``algo.train_episodes``
 
     def __post_init__(self) -> None:
         if self.episodes < 1:

@@ -1,0 +1,48 @@
+# Deep PILCO (Gal et al. 2016 with the changes of Gamboa Higuera et al. 2018). Every value is overridable as
+# algo.<key>=...; the schema and its checks are sim2real/agents/pilco/params.py (PilcoParams).
+name: pilco
+train_episodes: 30            # the default of train.episodes for this algorithm
+random_episodes: 2            # episodes of uniformly random moves before the first model fit
+observation_dims: null        # observation indices of the learned state; null = ArenaEnv default [x, y, N_E]
+categorical_inputs: false     # feed N_E (one-hot / predicted probabilities) into model and policy
+
+# Dynamics: MC-dropout BNN, 2 x 200 ReLU, predicting the change of x, y (normalised) and N_E (categorical head)
+hidden: [200, 200]
+dropout: 0.1                  # drop probability per hidden unit
+weight_decay: 1.0e-4
+model_lr: 1.0e-3
+model_iterations: 150         # Adam steps per episode, warm-started model
+model_batch: 100
+data_episodes: null           # fit on the last N episodes only; null = all
+min_noise_std: 1.0e-3         # lower bound of the learned noise std (normalised units)
+
+# Policy: tanh MLP, state -> distribution over the 4 moves
+policy_hidden: [64, 64]
+policy_lr: 1.0e-2
+policy_iterations: 60         # Adam steps per episode
+policy_reset: true            # fresh policy before every update (a warm-started softmax saturates and stops moving)
+logit_bound: 3.0              # logits = b tanh(raw / b): no action probability falls below ~0.25 %
+policy_input_gain: 5.0        # scaled state x 5 before the policy net: 1 m ~ 1 unit, sharp per-cell decisions
+execution: greedy             # training moves: greedy or sample
+relaxation: expectation       # exact expectation over the moves, or gumbel (straight-through, pre-drawn noise)
+gumbel_temperature: 0.5
+
+# Particle evaluation
+particles: 20                 # K
+horizon: null                 # rollout steps; null = the episode length (10)
+discount: 1.0
+moment_matching: true
+covariance: full              # full (Cholesky) or diag
+jitter: 1.0e-6                # m^2 on the covariance diagonal
+max_jitter_tries: 5           # each retry multiplies the jitter by 10
+crn_steps: 50                 # M: optimiser steps sharing noise, masks and start particles
+grad_clip: 1.0                # total-norm clip of the policy gradient
+
+# Warm start from an earlier run: its checkpoint (data set, optionally the model) or steps.csv (train rows)
+init_from: null
+init_model: false
+
+# Exploration: away from visited states the N_E probabilities revert to a uniform prior, like a GP's posterior
+# (MC dropout alone extrapolates confidently and never explores this sparse reward). 0 = pure Deep PILCO.
+novelty_lengthscale: 0.1      # scaled state units (x: 1 m = 0.2, y: 1 m = 0.29)
+novelty_optimism: 0.5         # the prior's extra weight on N_E = target (0: uniform over 0..3, 1: R-max-like)

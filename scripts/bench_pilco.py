@@ -1,0 +1,202 @@
+"""Benchmark Deep PILCO (``algo=pilco``) on the arena cases: learning speed, final quality, compute per episode.
+
+Usage::
+
+    .venv/bin/python scripts/bench_pilco.py --backend sim --seeds 7 --episodes 20 --jobs 2
+    .venv/bin/python scripts/bench_pilco.py --runner ...     # through sim2real-train (the real runner)
+    .venv/bin/python scripts/bench_pilco.py --set policy_iterations=60 --set particles=10
+
+Per run: ``episodes_to_optimal`` = the 1-based training episode whose reward first reaches the oracle's optimum
+(null if none); ``final_test_reward`` = mean reward of ``--tests`` greedy test episodes after training. Compute per
+episode = wall seconds inside ``act`` + ``end_episode`` of a learning episode (the runner's ``compute_s``).
+The last line of stdout is one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+def parse_overrides(items: list[str]) -> dict[str, Any]:
+    """``key=value`` strings (YAML values) -> dict."""
+    out = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        out[key] = yaml.safe_load(value)
+    return out
+
+
+def run_own_loop(case: str, backend: str, seed: int, episodes: int, tests: int, overrides: dict) -> dict[str, Any]:
+    """One run with a minimal loop equal to the runner's: train episodes (explore, learn), then greedy tests."""
+    import numpy as np
+    import torch
+
+    from sim2real.agents.pilco.agent import make_agent
+    from sim2real.agents.pilco.params import PilcoParams
+    from sim2real.envs.arena_env import ArenaEnv
+    from sim2real.oracle import solve_case
+
+    torch.set_num_threads(1)
+    torch.manual_seed(seed)
+    env = ArenaEnv(case=case, backend=backend)
+    optimal = solve_case(env.world, env.lidar).reward
+    agent = make_agent(PilcoParams(**overrides), env, seed)
+    rewards, compute, nan_seen = [], [], False
+    env.reset(seed=seed)
+
+    cpu = []
+
+    def episode(explore: bool) -> tuple[float, float]:
+        obs, _ = env.reset()
+        total, spent = 0.0, 0.0
+        for _ in range(env.episode_length):
+            start = time.perf_counter()
+            action = agent.act(obs, explore)
+            spent += time.perf_counter() - start
+            next_obs, reward, terminated, truncated, _ = env.step(action)
+            total += reward
+            if explore:
+                agent.observe(obs, action, reward, next_obs, terminated, truncated)
+            obs = next_obs
+            if terminated or truncated:
+                break
+        return total, spent
+
+    for _ in range(episodes):
+        reward, spent = episode(True)
+        start, cpu_start = time.perf_counter(), time.process_time()
+        info = agent.end_episode()
+        spent += time.perf_counter() - start
+        cpu_spent = time.process_time() - cpu_start
+        nan_seen |= any(isinstance(v, float) and math.isnan(v) for k, v in info.items() if k.startswith("model_"))
+        rewards.append(reward)
+        if info.get("learned"):
+            compute.append(spent)
+            cpu.append(cpu_spent)
+    test = [episode(False)[0] for _ in range(tests)]
+    first = next((i + 1 for i, r in enumerate(rewards) if r >= optimal - 1e-9), None)
+    return {
+        "case": case,
+        "seed": seed,
+        "optimal": optimal,
+        "train_rewards": rewards,
+        "episodes_to_optimal": first,
+        "final_test_reward": float(np.mean(test)) if test else float("nan"),
+        "compute_s": compute,
+        "cpu_s": cpu,
+        "nan": nan_seen,
+    }
+
+
+def run_real_runner(case: str, backend: str, seed: int, episodes: int, tests: int, overrides: dict) -> dict[str, Any]:
+    """One run through ``sim2real-train``; results read back from its episodes.csv."""
+    import pandas as pd
+
+    with tempfile.TemporaryDirectory() as tmp:
+        args = [
+            sys.executable, "-c", "from sim2real.cli.train import main; main()",
+            "algo=pilco", f"case={case}", f"backend={backend}", f"seed={seed}",
+            f"train.episodes={episodes}", f"eval.episodes={tests}", "output.progress=false",
+            f"hydra.run.dir={tmp}/run",
+            *(f"algo.{k}={json.dumps(v)}" for k, v in overrides.items()),
+        ]  # fmt: skip
+        proc = subprocess.run(args, capture_output=True, text=True, timeout=3600)
+        if proc.returncode != 0:
+            return {"case": case, "seed": seed, "error": proc.stderr[-2000:], "nan": True}
+        table = pd.read_csv(Path(tmp) / "run" / "episodes.csv")
+    train, test = table[table.phase == "train"], table[table.phase == "test"]
+    optimal = float(table.optimal_reward.iloc[0])
+    rewards = train.reward.tolist()
+    first = next((i + 1 for i, r in enumerate(rewards) if r >= optimal - 1e-9), None)
+    random_episodes = int(overrides.get("random_episodes", 2))
+    return {
+        "case": case,
+        "seed": seed,
+        "optimal": optimal,
+        "train_rewards": rewards,
+        "episodes_to_optimal": first,
+        "final_test_reward": float(test.reward.mean()) if len(test) else float("nan"),
+        "compute_s": train.compute_s.tolist()[random_episodes - 1 :],
+        "nan": False,
+    }
+
+
+def _job(args: tuple) -> dict[str, Any]:
+    runner, *rest = args
+    try:
+        return (run_real_runner if runner else run_own_loop)(*rest)
+    except Exception as err:
+        return {"case": rest[0], "seed": rest[2], "error": repr(err), "nan": True}
+
+
+def summarise(results: list[dict[str, Any]], cases: list[str]) -> dict[str, Any]:
+    summary: dict[str, Any] = {}
+    all_compute, all_cpu = [], []
+    for case in cases:
+        runs = [r for r in results if r["case"] == case and "error" not in r]
+        firsts = [r["episodes_to_optimal"] if r["episodes_to_optimal"] is not None else math.inf for r in runs]
+        median = statistics.median(firsts) if firsts else math.inf
+        compute = [c for r in runs for c in r["compute_s"]]
+        all_compute += compute
+        all_cpu += [c for r in runs for c in r.get("cpu_s", [])]
+        summary[case] = {
+            "seeds": len([r for r in results if r["case"] == case]),
+            "episodes_to_optimal_median": None if math.isinf(median) else median,
+            "episodes_to_optimal": [r["episodes_to_optimal"] for r in runs],
+            "seeds_reaching_90pct": sum(r["final_test_reward"] >= 0.9 * r["optimal"] for r in runs),
+            "final_test_reward": [r["final_test_reward"] for r in runs],
+            "compute_s_per_episode_median": statistics.median(compute) if compute else None,
+        }
+    summary["compute_s_per_episode_median"] = statistics.median(all_compute) if all_compute else None
+    summary["cpu_s_per_episode_median"] = statistics.median(all_cpu) if all_cpu else None  # end_episode only
+    summary["nan_runs"] = sum(bool(r.get("nan")) for r in results)
+    summary["errors"] = [r["error"][-300:] for r in results if "error" in r]
+    return summary
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--backend", default="sim", help="backend preset: sim or twin")
+    parser.add_argument("--cases", default="1v1,1v2")
+    parser.add_argument("--seeds", type=int, default=7)
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--episodes", type=int, default=20, help="training episodes per run")
+    parser.add_argument("--tests", type=int, default=5, help="greedy test episodes after training")
+    parser.add_argument("--jobs", type=int, default=2, help="parallel runs (one core each)")
+    parser.add_argument("--runner", action="store_true", help="run through sim2real-train instead of the own loop")
+    parser.add_argument("--set", action="append", default=[], help="algo override key=value (repeatable)")
+    parser.add_argument("--verbose", action="store_true", help="print every run's result")
+    args = parser.parse_args(argv)
+    overrides = parse_overrides(args.set)
+    cases = args.cases.split(",")
+    jobs = [
+        (args.runner, case, args.backend, seed, args.episodes, args.tests, overrides)
+        for case in cases
+        for seed in range(args.first_seed, args.first_seed + args.seeds)
+    ]
+    start = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        results = list(pool.map(_job, jobs))
+    if args.verbose:
+        for r in results:
+            print(json.dumps({k: v for k, v in r.items() if k not in ("compute_s", "cpu_s")}), file=sys.stderr)
+    summary = summarise(results, cases)
+    summary.update(backend=args.backend, episodes=args.episodes, overrides=overrides, runner=args.runner)
+    summary["bench_wall_s"] = round(time.perf_counter() - start, 1)
+    print(json.dumps(summary))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,105 @@
+"""Settings of Deep PILCO (``conf/algo/pilco.yaml``); a light module (no torch) so config errors come fast."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+RELAXATIONS = ("expectation", "gumbel")
+COVARIANCES = ("full", "diag")
+EXECUTIONS = ("greedy", "sample")
+
+
+@dataclass
+class PilcoParams:
+    """Deep PILCO (Gal et al. 2016, with the changes of Gamboa Higuera et al. 2018).
+
+    Every field is overridable as ``algo.<field>=...``.
+    """
+
+    name: str = "pilco"
+    #: default of ``train.episodes`` for this algorithm (Deep PILCO needs few episodes; the paper found the optimum within ~11-15)
+    train_episodes: int = 30
+    #: episodes of uniformly random moves before the first model fit
+    random_episodes: int = 2
+    #: observation indices forming the learned state; null = the env's default (ArenaEnv: x, y, N_E; else all)
+    observation_dims: list[int] | None = None
+    #: feed categorical state dims (one-hot / predicted probabilities) into model and policy
+    categorical_inputs: bool = False
+
+    # --- dynamics model: MC-dropout BNN predicting the change of the continuous state ---
+    hidden: list[int] = field(default_factory=lambda: [200, 200])
+    dropout: float = 0.1  #: drop probability of every hidden unit
+    weight_decay: float = 1e-4
+    model_lr: float = 1e-3
+    model_iterations: int = 150  #: Adam steps per model fit (warm-started across episodes)
+    model_batch: int = 100
+    data_episodes: int | None = None  #: fit on the last N episodes only; null = all
+    min_noise_std: float = 1e-3  #: lower bound of the learned aleatoric std, normalised units
+
+    # --- policy ---
+    policy_hidden: list[int] = field(default_factory=lambda: [64, 64])
+    policy_lr: float = 1e-2
+    policy_iterations: int = 60  #: Adam steps per episode
+    policy_reset: bool = True  #: re-initialise policy and its optimiser before every update (else warm start)
+    logit_bound: float | None = 3.0  #: policy logits = b tanh(raw / b), keeps the softmax from saturating
+    policy_input_gain: float = 5.0  #: multiplies the scaled state (about [-1, 1]) before the policy network
+    execution: str = "greedy"  #: training moves: greedy (argmax) or sample from the policy
+    relaxation: str = "expectation"  #: discrete actions: exact expectation over actions, or gumbel (straight-through)
+    gumbel_temperature: float = 0.5
+
+    # --- particle evaluation ---
+    particles: int = 20  #: K
+    horizon: int | None = None  #: rollout steps; null = the env's episode length
+    discount: float = 1.0
+    moment_matching: bool = True
+    covariance: str = "full"  #: full (Cholesky) or diag
+    jitter: float = 1e-6  #: added to the moment-matched covariance diagonal, raw state units squared
+    max_jitter_tries: int = 5  #: each retry multiplies the jitter by 10
+    crn_steps: int = 50  #: M: optimiser steps that share resampling noise, dropout masks and start states
+    grad_clip: float = 1.0  #: total-norm clip of the policy gradient
+
+    # --- exploration ---
+    #: blend the categorical heads towards a uniform prior away from visited states (GP-like epistemic prior);
+    #: 0 = pure Deep PILCO. Lengthscale in scaled state units (ArenaEnv: 1 m = 0.2 in x, 0.29 in y).
+    novelty_lengthscale: float = 0.1
+    #: ArenaEnv: that prior's weight on N_E = target (0 = uniform over 0..slots, 1 = R-max-like optimism)
+    novelty_optimism: float = 0.5
+
+    # --- warm start from another run ---
+    init_from: str | None = None  #: run directory whose transitions seed the data set
+    init_model: bool = False  #: also load that run's dynamics model (needs its checkpoint)
+
+    def __post_init__(self) -> None:
+        _check(self.name == "pilco", f"algo.name = {self.name!r} must be 'pilco'")
+        _check(self.train_episodes >= 1, f"algo.train_episodes = {self.train_episodes} must be at least 1")
+        _check(self.random_episodes >= 1, f"algo.random_episodes = {self.random_episodes} must be at least 1")
+        _check(0.0 <= self.dropout < 1.0, f"algo.dropout = {self.dropout} must lie in [0, 1)")
+        for key in ("hidden", "policy_hidden"):
+            sizes = list(getattr(self, key))
+            _check(len(sizes) >= 1 and min(sizes) >= 1, f"algo.{key} = {sizes} must be positive layer sizes")
+        for key in ("policy_input_gain", "model_lr", "policy_lr", "gumbel_temperature", "grad_clip", "min_noise_std"):
+            _check(getattr(self, key) > 0, f"algo.{key} = {getattr(self, key)} must be positive")
+        for key in ("model_iterations", "policy_iterations", "model_batch", "particles", "crn_steps"):
+            _check(getattr(self, key) >= 1, f"algo.{key} = {getattr(self, key)} must be at least 1")
+        _check(self.novelty_lengthscale >= 0, f"algo.novelty_lengthscale = {self.novelty_lengthscale} must be >= 0")
+        _check(self.logit_bound is None or self.logit_bound > 0, f"algo.logit_bound = {self.logit_bound} must be > 0")
+        _check(0 <= self.novelty_optimism <= 1, f"algo.novelty_optimism = {self.novelty_optimism} must lie in [0, 1]")
+        _check(self.weight_decay >= 0, f"algo.weight_decay = {self.weight_decay} must be non-negative")
+        _check(self.jitter >= 0, f"algo.jitter = {self.jitter} must be non-negative")
+        _check(self.max_jitter_tries >= 0, f"algo.max_jitter_tries = {self.max_jitter_tries} must be >= 0")
+        _check(0 < self.discount <= 1, f"algo.discount = {self.discount} must lie in (0, 1]")
+        _check(self.horizon is None or self.horizon >= 1, f"algo.horizon = {self.horizon} must be >= 1 or null")
+        _check(
+            self.data_episodes is None or self.data_episodes >= 1,
+            f"algo.data_episodes = {self.data_episodes} must be >= 1 or null",
+        )
+        _check(self.particles >= 2, f"algo.particles = {self.particles} must be at least 2 (moment matching)")
+        _check(self.relaxation in RELAXATIONS, f"algo.relaxation = {self.relaxation!r} must be one of {RELAXATIONS}")
+        _check(self.covariance in COVARIANCES, f"algo.covariance = {self.covariance!r} must be one of {COVARIANCES}")
+        _check(self.execution in EXECUTIONS, f"algo.execution = {self.execution!r} must be one of {EXECUTIONS}")
+        _check(self.init_from is not None or not self.init_model, "algo.init_model = true needs algo.init_from")
+
+
+def _check(condition: bool, message: str) -> None:
+    if not condition:
+        raise ValueError(message)

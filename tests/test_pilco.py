@@ -1,0 +1,230 @@
+"""Deep PILCO: model, rollouts, optimisation, learning on a tiny arena, generic envs, checkpoints, warm start."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from sim2real.agents.pilco.agent import PilcoAgent, make_agent
+from sim2real.agents.pilco.model import DropoutDynamics, TransitionBatch, fit_model
+from sim2real.agents.pilco.params import PilcoParams
+from sim2real.agents.pilco.rollout import (
+    RolloutSettings,
+    RolloutStats,
+    _moment_match,
+    draw_common_noise,
+    expected_return,
+)
+from sim2real.agents.pilco.task import PilcoTask
+from sim2real.config.presets import build_params, preset
+from sim2real.envs.arena_env import ArenaEnv
+from sim2real.oracle import solve_case
+
+torch.set_num_threads(1)
+
+#: 4 x 2 m field, a wall hiding the enemy (east end of the bottom row) from the two western bottom cells;
+#: optimum 5 of 6 (east, east, then stay against the enemy).
+TINY_ARENA = {"name": "tiny", "size": [4.0, 2.0], "cell_size": 1.0, "obstacles": {"W": [1.9, 0.0, 2.1, 1.2]}}
+TINY_CASE = {"name": "tiny1", "start": [0.5, 0.5], "enemies": [[3.5, 0.5, 90.0]], "target": 1, "episode_length": 6}
+FAST = {"model_iterations": 100, "policy_iterations": 30, "particles": 10, "hidden": [64, 64], "random_episodes": 1}
+
+
+def tiny_env() -> ArenaEnv:
+    return ArenaEnv(case=TINY_CASE, arena=TINY_ARENA, backend="sim")
+
+
+def play(env: gym.Env, agent: PilcoAgent, explore: bool, seed: int | None = None) -> float:
+    """One episode (learning at its end when ``explore``); returns the episodic reward."""
+    obs, _ = env.reset(seed=seed)
+    total, done = 0.0, False
+    while not done:
+        action = agent.act(obs, explore)
+        next_obs, reward, terminated, truncated, _ = env.step(action)
+        if explore:
+            agent.observe(obs, action, reward, next_obs, terminated, truncated)
+        obs, total, done = next_obs, total + reward, terminated or truncated
+    if explore:
+        agent.end_episode()
+    return total
+
+
+def test_yaml_matches_the_dataclass_and_bad_values_name_their_key():
+    params = build_params(PilcoParams, preset("algo", "pilco"), "algo")
+    assert params == PilcoParams()  # every default lives in conf/algo/pilco.yaml too
+    for key, value in [("dropout", 1.0), ("particles", 1), ("covariance", "full-ish"), ("relaxation", "x")]:
+        with pytest.raises(ValueError, match=f"algo.{key}"):
+            PilcoParams(**{key: value})
+
+
+def test_model_recovers_a_known_transition():
+    """x' = x + 0.5 (action 1) or x - 0.5 (action 0); class of x' = 1 when x' > 0."""
+    gen = torch.Generator().manual_seed(0)
+    x = torch.rand(400, 1, generator=gen) * 4 - 2
+    a = torch.randint(2, (400,), generator=gen)
+    delta = torch.where(a == 1, 0.5, -0.5).unsqueeze(1)
+    inputs = torch.cat([x / 2, torch.nn.functional.one_hot(a, 2).float()], 1)
+    data = TransitionBatch(inputs, delta, ((x + delta) > 0).long())
+    model = DropoutDynamics(3, 1, [2], [32, 32], 0.05)
+    opt = torch.optim.Adam(model.parameters(), lr=1e-2)
+    fit_model(model, opt, data, 300, 100, 1e-3, gen)
+    with torch.no_grad():
+        mean, logits = model(inputs, None)
+    predicted = mean * model.delta_std + model.delta_mean
+    assert (predicted - delta).abs().mean() < 0.05
+    accuracy = (logits.argmax(1) == data.next_classes[:, 0]).float().mean()
+    assert accuracy > 0.95
+
+
+def _trained_tiny_agent(seed: int = 0, **overrides) -> tuple[ArenaEnv, PilcoAgent]:
+    env = tiny_env()
+    agent = make_agent(PilcoParams(**{**FAST, "policy_iterations": 1, **overrides}), env, seed)
+    for episode in range(2):
+        play(env, agent, True, seed=episode)
+    return env, agent
+
+
+def _noise(agent: PilcoAgent, seed: int):
+    starts = np.stack([ep["obs"][0] for ep in agent.episodes])
+    cont, classes = (torch.as_tensor(a) for a in agent.task.split(starts))
+    gen = torch.Generator().manual_seed(seed)
+    return draw_common_noise(cont, classes, agent.model, 10, agent.settings.horizon, None, gen)
+
+
+def test_fixed_masks_and_noise_give_identical_rollouts():
+    _, agent = _trained_tiny_agent()
+    args = (agent.model, agent.policy, agent.scaler, agent.task.reward_fn)
+    prior = agent._novelty_prior()
+    first = expected_return(*args, _noise(agent, 3), agent.settings, prior=prior)
+    again = expected_return(*args, _noise(agent, 3), agent.settings, prior=prior)
+    other = expected_return(*args, _noise(agent, 4), agent.settings, prior=prior)
+    assert torch.equal(first, again)
+    assert not torch.equal(first, other)
+
+
+def test_objective_improves_under_optimisation_on_a_tiny_arena():
+    _, agent = _trained_tiny_agent(policy_iterations=40, crn_steps=40, policy_reset=True, novelty_lengthscale=0.0)
+    info = agent._improve_policy()  # a fresh policy; one CRN block: the same noise for all 40 steps
+    assert info["policy_objective_last"] > info["policy_objective_first"] + 0.1
+    assert info["cholesky_failures"] == 0
+
+
+def test_learns_the_tiny_arena_in_a_few_episodes():
+    env = tiny_env()
+    optimum = solve_case(env.world, env.lidar).reward
+    agent = make_agent(PilcoParams(**FAST), env, seed=0)
+    rewards = [play(env, agent, True, seed=episode) for episode in range(6)]
+    assert max(rewards) >= optimum, rewards
+    assert play(env, agent, False) >= optimum
+
+
+def test_cholesky_failure_falls_back_and_is_counted():
+    cfg = RolloutSettings(10, 1.0, True, "full", 0.0, 1, "expectation", 0.5, 1e-3, False)
+    bad = torch.full((4, 1, 2), float("nan"))
+    stats = RolloutStats()
+    _moment_match(bad, torch.full((4, 1), 0.25), torch.zeros(2), torch.zeros(4, 2), cfg, stats)
+    assert stats.cholesky_failures == 1 and stats.jitter_retries == 1
+    degenerate = torch.ones((4, 1, 2))  # all particles equal, no noise, no jitter: singular covariance
+    stats = RolloutStats()
+    out = _moment_match(degenerate, torch.full((4, 1), 0.25), torch.zeros(2), torch.zeros(4, 2), cfg, stats)
+    assert torch.isfinite(out).all() and stats.jitter_retries == 1 and stats.cholesky_failures == 0
+
+
+def test_state_dict_resume_reproduces_the_uninterrupted_run(tmp_path):
+    params = PilcoParams(**{**FAST, "policy_iterations": 5, "model_iterations": 10})
+    env = tiny_env()
+    straight = make_agent(params, env, seed=2)
+    rewards = [play(env, straight, True, seed=e) for e in range(4)]
+    env = tiny_env()
+    first = make_agent(params, env, seed=2)
+    resumed_rewards = [play(env, first, True, seed=e) for e in range(2)]
+    torch.save(first.state_dict(), tmp_path / "agent.pt")
+    second = make_agent(params, env, seed=99)  # a different seed: everything must come from the state
+    second.load_state_dict(torch.load(tmp_path / "agent.pt", weights_only=False))
+    resumed_rewards += [play(env, second, True, seed=e) for e in range(2, 4)]
+    assert resumed_rewards == rewards
+    for a, b in zip(straight.policy.parameters(), second.policy.parameters(), strict=True):
+        assert torch.equal(a, b)
+    for a, b in zip(straight.model.parameters(), second.model.parameters(), strict=True):
+        assert torch.equal(a, b)
+
+
+def test_init_from_reads_the_checkpoint_or_steps_csv(tmp_path):
+    env, agent = _trained_tiny_agent()
+    run = tmp_path / "run"
+    run.mkdir()
+    torch.save({"format": 1, "agent": agent.state_dict()}, run / "checkpoint.pt")
+    warm = make_agent(PilcoParams(**FAST, init_from=str(run), init_model=True), env, seed=5)
+    assert len(warm.episodes) == 2
+    assert warm.act(warm.episodes[0]["obs"][0], True) in range(4)  # random phase over: the policy acts
+    for a, b in zip(warm.model.parameters(), agent.model.parameters(), strict=True):
+        assert torch.equal(a, b)
+    rows = [
+        {"episode": 0, "phase": "train", "t": t, "action": 0, "est_x": 0.5 + min(t + 1, 2), "est_y": 0.5,
+         "detected": int(t >= 1), "reward": float(t >= 1)}
+        for t in range(6)
+    ]  # fmt: skip
+    csv_run = tmp_path / "csv_run"
+    csv_run.mkdir()
+    pd.DataFrame([*rows, {**rows[0], "phase": "test"}]).to_csv(csv_run / "steps.csv", index=False)
+    seeded = make_agent(PilcoParams(**FAST, init_from=str(csv_run)), env, seed=5)
+    (episode,) = seeded.episodes
+    assert episode["obs"][0, 0] == pytest.approx(0.5) and episode["obs"][1, 0] == pytest.approx(1.5)
+    assert list(episode["next_obs"][:, -1]) == [0, 1, 1, 1, 1, 1]
+
+
+class LineWorld(gym.Env):
+    """A point on [-1, 1]; Discrete(2) moves it by -0.25 / +0.25 (or a Box action in [-0.25, 0.25]).
+
+    Observation (x, zone): zone = 1 when x > 0.6 (the reward), else 0. Starts at -0.5, 8 steps.
+    """
+
+    def __init__(self, box_action: bool = False):
+        self.observation_space = gym.spaces.Box(np.array([-1.0, 0.0], np.float32), np.array([1.0, 1.0], np.float32))
+        self.action_space = gym.spaces.Box(-0.25, 0.25, (1,), np.float32) if box_action else gym.spaces.Discrete(2)
+        self.box = box_action
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.x, self.t = -0.5, 0
+        return self._obs(), {}
+
+    def step(self, action):
+        move = float(np.clip(action, -0.25, 0.25)[0]) if self.box else (0.25 if action == 1 else -0.25)
+        self.x = float(np.clip(self.x + move, -1.0, 1.0))
+        self.t += 1
+        zone = float(self.x > 0.6)
+        return self._obs(), zone, False, self.t >= 8, {}
+
+    def _obs(self):
+        return np.array([self.x, float(self.x > 0.6)], dtype=np.float32)
+
+
+def line_task(env: LineWorld) -> PilcoTask:
+    def reward_fn(next_state, class_probs):
+        return class_probs[0][..., 1]
+
+    return PilcoTask(env.observation_space, env.action_space, reward_fn, horizon=8, categorical={1: 2})
+
+
+@pytest.mark.parametrize("box_action", [False, True])
+def test_generic_api_learns_a_synthetic_env(box_action):
+    env = LineWorld(box_action)
+    agent = PilcoAgent(PilcoParams(**{**FAST, "policy_iterations": 40}), line_task(env), seed=0)
+    for episode in range(6):
+        play(env, agent, True, seed=episode)
+    assert play(env, agent, False) >= 3  # from -0.5 the zone is 5 moves away: 4 of 8 at best
+
+
+def test_make_agent_rejects_an_env_whose_reward_it_does_not_know():
+    with pytest.raises(TypeError, match="PilcoTask"):
+        make_agent(PilcoParams(), LineWorld(), seed=0)
+
+
+def test_params_round_trip_through_the_state_dict():
+    _, agent = _trained_tiny_agent()
+    assert agent.state_dict()["params"] == dataclasses.asdict(agent.params)

@@ -1,0 +1,84 @@
+"""sim2real-train algo=pilco end to end: three-episode smoke runs, kill-and-resume, warm start from another run."""
+
+import signal
+import subprocess
+import time
+
+import pandas as pd
+import pytest
+from conftest import TRAIN, subprocess_env
+
+#: small networks and few iterations: the smoke runs check wiring, not learning
+FAST = [
+    "algo.model_iterations=20",
+    "algo.policy_iterations=5",
+    "algo.particles=6",
+    "algo.hidden=[32,32]",
+    "algo.policy_hidden=[16]",
+]
+TIMED = ["compute_s", "wall_s"]  # measured clocks: the only columns that differ between two runs
+
+
+@pytest.mark.parametrize("case", ["1v1", "1v2"])
+def test_three_episode_smoke_run(train_cli, tmp_path, case):
+    run_dir = tmp_path / "run"
+    args = ["algo=pilco", f"case={case}", "train.episodes=3", "eval.episodes=1", *FAST, f"hydra.run.dir={run_dir}"]
+    assert train_cli(args) == 0
+    episodes = pd.read_csv(run_dir / "episodes.csv")
+    assert list(episodes["phase"]) == ["train"] * 3 + ["test"]
+    assert set(episodes["algo"]) == {"pilco"} and set(episodes["case"]) == {case}
+    assert episodes["compute_s"].iloc[2] > episodes["compute_s"].iloc[0]  # episode 3 learns, episode 1 is random
+    assert (run_dir / "checkpoint.pt").is_file()
+
+
+def _start(run_dir, cwd) -> subprocess.Popen:
+    args = ["algo=pilco", "case=1v1", "backend=twin", "seed=3", "train.episodes=6", "eval.episodes=2", *FAST]
+    return subprocess.Popen(
+        [*TRAIN, *args, f"hydra.run.dir={run_dir}"],
+        cwd=cwd, env=subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+
+
+def _wait_for_lines(path, lines: int, process: subprocess.Popen, timeout: float = 90) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.is_file() and path.read_text().count("\n") >= lines:
+            return
+        assert process.poll() is None, process.communicate()
+        time.sleep(0.01)
+    pytest.fail(f"{path} did not reach {lines} lines in {timeout} s")
+
+
+def test_killed_run_resumes_to_the_uninterrupted_rows(train_cli, tmp_path):
+    reference_dir, run_dir = tmp_path / "reference", tmp_path / "run"
+    reference = _start(reference_dir, tmp_path)
+    process = _start(run_dir, tmp_path)
+    _wait_for_lines(run_dir / "steps.csv", 1 + 3 * 10 + 2, process)  # 3 episodes (one learned) and 2 steps
+    process.send_signal(signal.SIGKILL)
+    process.communicate(timeout=30)
+    assert len(pd.read_csv(run_dir / "episodes.csv")) < 8, "the run ended before it was killed"
+    assert train_cli([f"resume={run_dir}"]) == 0
+    _, err = reference.communicate(timeout=180)
+    assert reference.returncode == 0, err
+    for name in ("episodes.csv", "steps.csv"):
+        expected = pd.read_csv(reference_dir / name).drop(columns=TIMED, errors="ignore")
+        got = pd.read_csv(run_dir / name).drop(columns=TIMED, errors="ignore")
+        pd.testing.assert_frame_equal(got, expected)
+
+
+def test_init_from_seeds_the_data_set_from_an_earlier_run(train_cli, tmp_path):
+    first = tmp_path / "sim_run"
+    assert (
+        train_cli(["algo=pilco", "case=1v1", "train.episodes=2", "eval.episodes=0", *FAST, f"hydra.run.dir={first}"])
+        == 0
+    )
+    second = tmp_path / "twin_run"
+    args = ["algo=pilco", "case=1v1", "backend=twin", "train.episodes=1", "eval.episodes=0", *FAST]
+    assert train_cli([*args, f"algo.init_from={first}", "algo.init_model=true", f"hydra.run.dir={second}"]) == 0
+    episodes = pd.read_csv(second / "episodes.csv")
+    # two seeded episodes end the random phase: the only episode of the second run already learns
+    assert episodes["compute_s"].iloc[0] > 0.05
+    import torch
+
+    state = torch.load(second / "checkpoint.pt", weights_only=False)["agent"]
+    assert len(state["episodes"]) == 3
