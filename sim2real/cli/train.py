@@ -98,7 +98,6 @@ def build_run(cfg: DictConfig, run_dir: Path):
     import torch  # heavy imports only once the config is known to be good
 
     from sim2real.agents.registry import agent_factory
-    from sim2real.oracle import solve_case
     from sim2real.runner.checkpoint import seed_everything
     from sim2real.runner.run import RunSpec
 
@@ -112,7 +111,7 @@ def build_run(cfg: DictConfig, run_dir: Path):
         eval_episodes=sections["eval"].episodes,
         seed=seed,
         labels={"algo": cfg.algo.name, "case": cfg.case.name, "backend": cfg.backend.name, "seed": seed},
-        optimal_reward=float(solve_case(env.world, env.lidar).reward),
+        optimal_reward=float(env.oracle.reward),
         progress=sections["output"].progress,
         log_every=sections["output"].log_every,
     )
