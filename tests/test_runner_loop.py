@@ -53,8 +53,8 @@ class VanishingRobot:
 
 
 def test_columns_add_up(tmp_path):
-    episodes, steps = train(tmp_path / "run", "algo=dqn", "algo.hidden_sizes=[16,16]", "backend=twin", "train.episodes=4",
-                            "eval.episodes=2")  # fmt: skip
+    episodes, steps = train(tmp_path / "run", "algo=dqn", "algo.hidden_sizes=[16,16]", "backend=twin",
+                            "train.episodes=4", "eval.episodes=2")  # fmt: skip
     per_episode = steps.groupby(["phase", "episode"], sort=False)
     assert np.allclose(per_episode["exec_s"].sum().to_numpy(), episodes["exec_s"], atol=1e-5)
     assert np.allclose(per_episode["reward"].sum().to_numpy(), episodes["reward"])

@@ -17,7 +17,7 @@ class PilcoParams:
     """
 
     name: str = "pilco"
-    #: default of ``train.episodes`` for this algorithm (Deep PILCO needs few episodes; the paper found the optimum within ~11-15)
+    #: default of ``train.episodes`` (Deep PILCO needs few; the paper found the optimum within ~11-15 episodes)
     train_episodes: int = 30
     #: episodes of uniformly random moves before the first model fit
     random_episodes: int = 2
