@@ -2,11 +2,10 @@
 
 import signal
 import subprocess
-import time
 
 import pandas as pd
 import pytest
-from conftest import TRAIN, subprocess_env
+from conftest import start_train, wait_for_rows
 
 #: small networks and few iterations: the smoke runs check wiring, not learning
 FAST = [
@@ -33,27 +32,14 @@ def test_three_episode_smoke_run(train_cli, tmp_path, case):
 
 def _start(run_dir, cwd) -> subprocess.Popen:
     args = ["algo=pilco", "case=1v1", "backend=twin", "seed=3", "train.episodes=6", "eval.episodes=2", *FAST]
-    return subprocess.Popen(
-        [*TRAIN, *args, f"hydra.run.dir={run_dir}"],
-        cwd=cwd, env=subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
-
-
-def _wait_for_lines(path, lines: int, process: subprocess.Popen, timeout: float = 90) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if path.is_file() and path.read_text().count("\n") >= lines:
-            return
-        assert process.poll() is None, process.communicate()
-        time.sleep(0.01)
-    pytest.fail(f"{path} did not reach {lines} lines in {timeout} s")
+    return start_train(args, run_dir, cwd)
 
 
 def test_killed_run_resumes_to_the_uninterrupted_rows(train_cli, tmp_path):
     reference_dir, run_dir = tmp_path / "reference", tmp_path / "run"
     reference = _start(reference_dir, tmp_path)
     process = _start(run_dir, tmp_path)
-    _wait_for_lines(run_dir / "steps.csv", 1 + 3 * 10 + 2, process)  # 3 episodes (one learned) and 2 steps
+    wait_for_rows(run_dir / "steps.csv", 1 + 3 * 10 + 2, process)  # 3 episodes (one learned) and 2 steps
     process.send_signal(signal.SIGKILL)
     process.communicate(timeout=30)
     assert len(pd.read_csv(run_dir / "episodes.csv")) < 8, "the run ended before it was killed"

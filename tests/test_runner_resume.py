@@ -2,11 +2,9 @@
 
 import signal
 import subprocess
-import time
 
 import pandas as pd
-import pytest
-from conftest import TRAIN, subprocess_env
+from conftest import start_train, wait_for_rows
 
 TIMED = ["compute_s", "wall_s"]  # measured clocks: the only columns that differ between two runs
 ARGS = ["algo=dqn", "algo.hidden_sizes=[32,32]", "backend=twin", "seed=7", "train.episodes=12", "eval.episodes=3"]
@@ -18,21 +16,7 @@ def read(run_dir):
 
 
 def start(run_dir, cwd) -> subprocess.Popen:
-    return subprocess.Popen(
-        [*TRAIN, *ARGS, f"hydra.run.dir={run_dir}"],
-        cwd=cwd, env=subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
-
-
-def wait_for_rows(path, lines: int, process: subprocess.Popen, timeout: float = 90) -> None:
-    """Wait until ``path`` has at least ``lines`` lines (header included)."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if path.is_file() and path.read_text().count("\n") >= lines:
-            return
-        assert process.poll() is None, process.communicate()
-        time.sleep(0.01)
-    pytest.fail(f"{path} did not reach {lines} lines in {timeout} s")
+    return start_train(ARGS, run_dir, cwd)
 
 
 def test_sigkill_mid_episode_then_resume_gives_the_uninterrupted_rows(train_cli, tmp_path):
