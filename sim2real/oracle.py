@@ -11,11 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim2real.backends.sim import static_scene, visible_enemies
+from sim2real.backends.sim import visible_enemies, world_scene
 from sim2real.sensing.lidar import LidarSpec, simulate_scan
 from sim2real.sensing.scan import Pose2D
 from sim2real.world.build import World
-from sim2real.world.geometry import Boxes
 from sim2real.world.grid import MOVES, Cell, Grid
 
 
@@ -31,8 +30,7 @@ class OracleResult:
 def visibility_map(world: World, lidar: LidarSpec, min_points: int = 3) -> np.ndarray:
     """Ground-truth visible-enemy count per cell (n_rows, n_cols); -1 on blocked cells."""
     boxes = world.case.enemy_boxes(world.enemy_size)
-    static = static_scene(world.arena)
-    scene, n_static = static + Boxes.from_corners(boxes) if boxes else static, len(static)
+    scene, n_static = world_scene(world.arena, boxes)
     counts = np.full(world.grid.shape, -1, dtype=int)
     for cell in world.grid.free_cells():
         x, y = world.grid.centre(cell)
@@ -70,9 +68,13 @@ def optimal_episode(grid: Grid, reward: np.ndarray, start: Cell, horizon: int) -
     return OracleResult(float(value[index[start]]), tuple(actions), tuple(path))
 
 
-def solve_case(world: World, lidar: LidarSpec, min_points: int = 3) -> OracleResult:
-    """The oracle for a world: optimal reward of one episode of ``world.case.episode_length`` moves."""
-    visible = visibility_map(world, lidar, min_points)
+def solve_visibility(world: World, visible: np.ndarray) -> OracleResult:
+    """The oracle from a :func:`visibility_map`: reward where the visible count equals the case's target."""
     reward = (visible == world.case.target).astype(float)
     start = world.grid.cell_of(*world.case.start)
     return optimal_episode(world.grid, reward, start, world.case.episode_length)
+
+
+def solve_case(world: World, lidar: LidarSpec, min_points: int = 3) -> OracleResult:
+    """The oracle for a world: optimal reward of one episode of ``world.case.episode_length`` moves."""
+    return solve_visibility(world, visibility_map(world, lidar, min_points))

@@ -82,6 +82,12 @@ def static_scene(arena: Arena) -> Boxes:
     return Boxes.from_rects([arena.bounds, *arena.obstacles])
 
 
+def world_scene(arena: Arena, enemy_boxes: list[np.ndarray]) -> tuple[Boxes, int]:
+    """The ray-casting scene: static boxes first, then one box per enemy; also the number of static boxes."""
+    static = static_scene(arena)
+    return static + Boxes.from_corners(enemy_boxes), len(static)
+
+
 class SimBackend:
     """A robot on ``grid`` among ``enemy_boxes``; a deterministic function of its seed."""
 
@@ -96,9 +102,7 @@ class SimBackend:
         self.real_time_factor = params.real_time_factor
         self.n_enemies = len(enemy_boxes)
         self.min_points = min_points
-        static = static_scene(arena)
-        self._n_static = len(static)
-        self.scene = static + Boxes.from_corners(enemy_boxes) if enemy_boxes else static
+        self.scene, self._n_static = world_scene(arena, enemy_boxes)
         self.rng = np.random.default_rng()
         self.true_pose = Pose2D(0.0, 0.0, 0.0)
 

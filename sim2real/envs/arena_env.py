@@ -12,7 +12,7 @@ from gymnasium import spaces
 from sim2real.backends.base import Backend, MoveOutcome
 from sim2real.backends.factory import make_backend
 from sim2real.config.presets import build_params, preset
-from sim2real.oracle import OracleResult, optimal_episode, visibility_map
+from sim2real.oracle import OracleResult, solve_visibility, visibility_map
 from sim2real.sensing.detection import Detection, DetectionParams, detect_enemies
 from sim2real.sensing.scan import Pose2D
 from sim2real.world.arena import ArenaError
@@ -105,8 +105,7 @@ class ArenaEnv(gym.Env):
                 f"arena.cell_size = {cell_size} m leaves no cell reachable from case.start = "
                 f"{list(self.world.case.start)} that sees case.target = {self.world.case.target} enemies"
             )
-        reward = (visible == self.world.case.target).astype(float)
-        return optimal_episode(self.world.grid, reward, start, self.world.case.episode_length)
+        return solve_visibility(self.world, visible)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)

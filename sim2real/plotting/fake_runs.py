@@ -70,11 +70,11 @@ def fake_overrides(spec: FakeRunSpec) -> list[str]:
 
 
 def _oracle_and_world(config: dict):
-    from sim2real.oracle import solve_case, visibility_map
+    from sim2real.oracle import solve_visibility, visibility_map
 
     world = make_world(*world_params(config["arena"], config["case"]))
-    lidar = build_params(LidarSpec, config["backend"]["lidar"], "backend.lidar")
-    return solve_case(world, lidar), world, visibility_map(world, lidar)
+    visible = visibility_map(world, build_params(LidarSpec, config["backend"]["lidar"], "backend.lidar"))
+    return solve_visibility(world, visible), world, visible
 
 
 def _episode_actions(rng: np.random.Generator, oracle_actions: tuple[int, ...], optimal: bool) -> list[int]:

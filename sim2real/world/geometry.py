@@ -75,11 +75,6 @@ def box_corners(x: float, y: float, yaw: float, length: float, width: float) -> 
     return half @ rotation.T + [x, y]
 
 
-def polygon_edges(corners: np.ndarray) -> np.ndarray:
-    """Closed polygon edges as segments (n, 4): x0, y0, x1, y1."""
-    return np.hstack([corners, np.roll(corners, -1, axis=0)])
-
-
 def points_in_convex_polygon(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
     """Whether points (n, 2) lie inside a convex counter-clockwise polygon (k, 2); border counts."""
     edges = np.roll(corners, -1, axis=0) - corners

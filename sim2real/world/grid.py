@@ -9,7 +9,6 @@ extra box (an enemy).
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -154,8 +153,3 @@ class Grid:
                     seen.add(nxt)
                     queue.append(nxt)
         return seen
-
-
-def grid_with_boxes(arena: Arena, cell_size: float, footprint: Sequence[float], boxes: Sequence[np.ndarray]) -> Grid:
-    """Convenience constructor taking lists."""
-    return Grid(arena, float(cell_size), (float(footprint[0]), float(footprint[1])), tuple(boxes))
