@@ -56,7 +56,8 @@ def play(env: gym.Env, agent: PilcoAgent, explore: bool, seed: int | None = None
 def test_yaml_matches_the_dataclass_and_bad_values_name_their_key():
     params = build_params(PilcoParams, preset("algo", "pilco"), "algo")
     assert params == PilcoParams()  # every default lives in conf/algo/pilco.yaml too
-    for key, value in [("dropout", 1.0), ("particles", 1), ("covariance", "full-ish"), ("relaxation", "x")]:
+    bad = [("dropout", 1.0), ("particles", 1), ("covariance", "full-ish"), ("relaxation", "x"), ("class_input", "x")]
+    for key, value in bad:
         with pytest.raises(ValueError, match=f"algo.{key}"):
             PilcoParams(**{key: value})
 
@@ -78,6 +79,25 @@ def test_model_recovers_a_known_transition():
     assert (predicted - delta).abs().mean() < 0.05
     accuracy = (logits.argmax(1) == data.next_classes[:, 0]).float().mean()
     assert accuracy > 0.95
+
+
+def test_observation_head_predicts_a_class_for_moves_it_never_saw():
+    """class_input = next_state: the class of x' > 1 learned from moves +0.5 only is predicted for a stay (0)."""
+    gen = torch.Generator().manual_seed(0)
+    x = torch.rand(400, 1, generator=gen) * 4 - 2
+    delta = torch.full((400, 1), 0.5)
+    inputs = torch.cat([x / 2, torch.ones(400, 1)], 1)  # action input: 1 = move +0.5 (the only move in the data)
+    next_x = x + delta
+    data = TransitionBatch(inputs, delta, (next_x > 1).long(), next_x / 2)
+    model = DropoutDynamics(2, 1, [2], [32, 32], 0.05, class_input="next_state")
+    fit_model(model, torch.optim.Adam(model.parameters(), lr=1e-2), data, 300, 100, 1e-3, gen)
+    stay_x = torch.linspace(-2, 2, 41).unsqueeze(1)
+    with torch.no_grad():
+        _, logits = model(torch.cat([stay_x / 2, torch.zeros(41, 1)], 1), None)
+        assert logits is None  # the class comes from the (predicted) next state, not from (state, action)
+        predicted = model.observe(stay_x / 2, None).argmax(1)
+    away = (stay_x[:, 0] - 1).abs() > 0.15  # away from the boundary
+    assert torch.equal(predicted[away], (stay_x[away, 0] > 1).long())
 
 
 def _trained_tiny_agent(seed: int = 0, **overrides) -> tuple[ArenaEnv, PilcoAgent]:
@@ -120,6 +140,38 @@ def test_learns_the_tiny_arena_in_a_few_episodes():
     rewards = [play(env, agent, True, seed=episode) for episode in range(6)]
     assert max(rewards) >= optimum, rewards
     assert play(env, agent, False) >= optimum
+
+
+def _agent_inputs(agent: PilcoAgent):
+    starts = np.stack([ep["obs"][0] for ep in agent.episodes])
+    cont, classes = (torch.as_tensor(a) for a in agent.task.split(starts))
+    return cont, classes, agent._novelty_prior()
+
+
+def test_the_better_of_new_and_previous_policy_is_kept():
+    env = tiny_env()
+    agent = make_agent(PilcoParams(**FAST), env, seed=0)
+    for episode in range(6):
+        play(env, agent, True, seed=episode)
+    trained = agent._policy_snapshot()
+    untrained = agent._new_policy().state_dict()
+    agent.policy.load_state_dict(untrained)
+    assert agent._keep_better(trained, *_agent_inputs(agent))  # the trained incumbent wins and is loaded
+    assert all(torch.equal(v, trained[k]) for k, v in agent.policy.state_dict().items())
+    assert not agent._keep_better(untrained, *_agent_inputs(agent))  # the untrained one loses
+    assert all(torch.equal(v, trained[k]) for k, v in agent.policy.state_dict().items())
+
+
+def test_novelty_prior_decays_from_optimistic_to_final():
+    env = tiny_env()
+    agent = make_agent(PilcoParams(novelty_optimism=0.5, novelty_optimism_start=1.0, novelty_decay_episodes=4), env, 0)
+    n_classes = env.slots + 1  # uniform share (1 - w) / C, plus w on the target class
+    expected = {0: 1.0, 2: 0.75, 4: 0.5, 9: 0.5}
+    for learn_steps, weight in expected.items():
+        agent.learn_steps = learn_steps
+        (prior,) = agent._class_prior()
+        assert prior[env.target].item() == pytest.approx(weight + (1 - weight) / n_classes)
+        assert prior.sum().item() == pytest.approx(1.0)
 
 
 def test_cholesky_failure_falls_back_and_is_counted():
@@ -205,16 +257,27 @@ class LineWorld(gym.Env):
 
 
 def line_task(env: LineWorld) -> PilcoTask:
-    def reward_fn(next_state, class_probs):
+    """Discrete moves: the reward is the zone's class probability. Box actions: a saturating reward on x.
+
+    A deterministic box policy needs a reward whose gradient reaches the start (PILCO's saturating cost); with
+    the step-shaped zone probability only 2 of 6 seeds learned within 6 episodes (measured), 6 of 6 with this.
+    """
+
+    def zone_reward(next_state, class_probs):
         return class_probs[0][..., 1]
 
+    def saturating_reward(next_state, class_probs):
+        return torch.exp(-0.5 * ((next_state[..., 0] - 0.85) / 0.3) ** 2)
+
+    reward_fn = saturating_reward if env.box else zone_reward
     return PilcoTask(env.observation_space, env.action_space, reward_fn, horizon=8, categorical={1: 2})
 
 
 @pytest.mark.parametrize("box_action", [False, True])
-def test_generic_api_learns_a_synthetic_env(box_action):
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_generic_api_learns_a_synthetic_env(box_action, seed):
     env = LineWorld(box_action)
-    agent = PilcoAgent(PilcoParams(**{**FAST, "policy_iterations": 40}), line_task(env), seed=0)
+    agent = PilcoAgent(PilcoParams(**{**FAST, "policy_iterations": 40}), line_task(env), seed=seed)
     for episode in range(6):
         play(env, agent, True, seed=episode)
     assert play(env, agent, False) >= 3  # from -0.5 the zone is 5 moves away: 4 of 8 at best

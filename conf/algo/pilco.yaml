@@ -15,12 +15,15 @@ model_iterations: 150         # Adam steps per episode, warm-started model
 model_batch: 100
 data_episodes: null           # fit on the last N episodes only; null = all
 min_noise_std: 1.0e-3         # lower bound of the learned noise std (normalised units)
+class_input: next_state       # N_E head reads the predicted next x, y (observation model), or transition (state, action)
+class_hidden: [64, 64]        # widths of that observation net (ReLU, same dropout)
 
 # Policy: tanh MLP, state -> distribution over the 4 moves
 policy_hidden: [64, 64]
 policy_lr: 1.0e-2
 policy_iterations: 60         # Adam steps per episode
 policy_reset: true            # fresh policy before every update (a warm-started softmax saturates and stops moving)
+keep_incumbent: true          # keep the previous policy when it scores higher on the refitted model
 logit_bound: 3.0              # logits = b tanh(raw / b): no action probability falls below ~0.25 %
 policy_input_gain: 5.0        # scaled state x 5 before the policy net: 1 m ~ 1 unit, sharp per-cell decisions
 execution: greedy             # training moves: greedy or sample
@@ -46,3 +49,5 @@ init_model: false
 # (MC dropout alone extrapolates confidently and never explores this sparse reward). 0 = pure Deep PILCO.
 novelty_lengthscale: 0.1      # scaled state units (x: 1 m = 0.2, y: 1 m = 0.29)
 novelty_optimism: 0.5         # the prior's extra weight on N_E = target (0: uniform over 0..3, 1: R-max-like)
+novelty_optimism_start: 1.0   # optimism of the first learning episode, decaying linearly to novelty_optimism
+novelty_decay_episodes: 3     # learning episodes of that decay (0: novelty_optimism throughout)

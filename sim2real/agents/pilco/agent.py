@@ -40,6 +40,7 @@ class PilcoAgent:
 
     def __init__(self, params: PilcoParams, task: PilcoTask, seed: int) -> None:
         torch.set_num_threads(1)
+        torch.set_flush_denormal(True)  # denormal floats made the fits 2-3x slower on x86 (measured)
         self.params = params
         self.task = task
         self.generator = torch.Generator().manual_seed(int(seed))
@@ -54,7 +55,15 @@ class PilcoAgent:
             low, high = torch.as_tensor(space.low).flatten(), torch.as_tensor(space.high).flatten()
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(int(seed))
-            self.model = DropoutDynamics(n_cont + cat_in + action_enc, n_cont, classes, params.hidden, params.dropout)
+            self.model = DropoutDynamics(
+                n_cont + cat_in + action_enc,
+                n_cont,
+                classes,
+                params.hidden,
+                params.dropout,
+                params.class_input,
+                params.class_hidden,
+            )
         self._policy_shape = (n_cont + cat_in, self.n_actions or action_enc, task.discrete, low, high)
         self.policy = self._new_policy()
         self.scaler = StateScaler(n_cont)
@@ -175,6 +184,7 @@ class PilcoAgent:
         start_cont, start_classes = (torch.as_tensor(a) for a in self.task.split(starts))
         stats, skipped, first, last = RolloutStats(), 0, float("nan"), float("nan")
         noise, prior = None, self._novelty_prior()
+        incumbent = self._policy_snapshot() if p.keep_incumbent and self.learn_steps > 0 else None
         if p.policy_reset:
             self.policy.load_state_dict(self._new_policy().state_dict())
             self.policy_opt = torch.optim.Adam(self.policy.parameters(), lr=p.policy_lr)
@@ -204,13 +214,51 @@ class PilcoAgent:
             self.policy_opt.step()
             first = float(objective.detach()) if it == 0 else first
             last = float(objective.detach())
+        kept = incumbent is not None and self._keep_better(incumbent, start_cont, start_classes, prior)
         return {
+            "policy_kept_incumbent": float(kept),
             "policy_objective_first": first,
             "policy_objective_last": last,
             "policy_skipped_steps": float(skipped),
             "cholesky_jitter_retries": float(stats.jitter_retries),
             "cholesky_failures": float(stats.cholesky_failures),
         }
+
+    def _policy_snapshot(self) -> dict[str, torch.Tensor]:
+        return {k: v.detach().clone() for k, v in self.policy.state_dict().items()}
+
+    def _keep_better(
+        self,
+        incumbent: dict[str, torch.Tensor],
+        start_cont: torch.Tensor,
+        start_classes: torch.Tensor,
+        prior: NoveltyPrior | None,
+    ) -> bool:
+        """Score the new policy and ``incumbent`` on the same fresh noise; load the incumbent if it scores higher.
+
+        A fresh policy is one local optimum of a noisy objective: now and then it is worse than the one that
+        earned the last episode's reward, and this guards against it.
+        """
+        p = self.params
+        action_noise = self.n_actions if p.relaxation == "gumbel" else None
+        noise = draw_common_noise(
+            start_cont, start_classes, self.model, p.particles, self.settings.horizon, action_noise, self.generator
+        )
+
+        def score() -> float:
+            with torch.no_grad():
+                return float(
+                    expected_return(
+                        self.model, self.policy, self.scaler, self.task.reward_fn, noise, self.settings, None, prior
+                    )
+                )
+
+        new_score, new_state = score(), self._policy_snapshot()
+        self.policy.load_state_dict(incumbent)
+        if score() > new_score:
+            return True
+        self.policy.load_state_dict(new_state)
+        return False
 
     def _new_policy(self) -> Policy:
         """A fresh policy, initialised from the agent's torch generator (not the global RNG)."""
@@ -234,10 +282,16 @@ class PilcoAgent:
             return None
         visited = np.concatenate([np.concatenate([ep["obs"][:1], ep["next_obs"]]) for ep in self.episodes])
         scaled = self.scaler(torch.as_tensor(self.task.split(visited)[0]))
-        prior = [torch.as_tensor(q, dtype=torch.float32) for q in self.task.class_prior or []]
         return NoveltyPrior(
-            torch.unique(torch.round(scaled, decimals=3), dim=0), self.params.novelty_lengthscale, prior
+            torch.unique(torch.round(scaled, decimals=3), dim=0), self.params.novelty_lengthscale, self._class_prior()
         )
+
+    def _class_prior(self) -> list[torch.Tensor]:
+        """The task's prior, moved linearly from ``optimistic_prior`` to ``class_prior`` over the decay episodes."""
+        decay = self.params.novelty_decay_episodes
+        weight = max(0.0, 1.0 - self.learn_steps / decay) if decay > 0 else 0.0
+        pairs = zip(self.task.optimistic_prior or [], self.task.class_prior or [], strict=True)
+        return [torch.as_tensor(weight * start + (1.0 - weight) * final, dtype=torch.float32) for start, final in pairs]
 
     # --- data ---
 
@@ -252,7 +306,7 @@ class PilcoAgent:
             self.scaler.set(cont.mean(0), cont.std(0, correction=0).clamp(min=1e-3))
         probs = one_hot_classes(classes, self.task.classes) if self.params.categorical_inputs else []
         inputs = model_inputs(self.scaler(cont), probs, self._action_encoding(actions))
-        return TransitionBatch(inputs, next_cont - cont, next_classes)
+        return TransitionBatch(inputs, next_cont - cont, next_classes, self.scaler(next_cont))
 
     def _action_encoding(self, actions: np.ndarray) -> torch.Tensor:
         if self.task.discrete:
@@ -290,4 +344,5 @@ def make_agent(params: PilcoParams, env: gym.Env, seed: int) -> PilcoAgent:
         raise TypeError(
             f"make_agent knows the reward of ArenaEnv only; for {env} build a PilcoTask and use PilcoAgent directly"
         )
-    return PilcoAgent(params, arena_task(env, params.observation_dims, params.novelty_optimism), seed)
+    task = arena_task(env, params.observation_dims, params.novelty_optimism, params.novelty_optimism_start)
+    return PilcoAgent(params, task, seed)

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 RELAXATIONS = ("expectation", "gumbel")
 COVARIANCES = ("full", "diag")
+CLASS_INPUTS = ("next_state", "transition")
 EXECUTIONS = ("greedy", "sample")
 
 
@@ -35,12 +36,18 @@ class PilcoParams:
     model_batch: int = 100
     data_episodes: int | None = None  #: fit on the last N episodes only; null = all
     min_noise_std: float = 1e-3  #: lower bound of the learned aleatoric std, normalised units
+    #: what the categorical heads read: the predicted next continuous state (an observation model, as N_E
+    #: depends on the position only) or the transition net's (state, action) features (plain Deep PILCO)
+    class_input: str = "next_state"
+    class_hidden: list[int] = field(default_factory=lambda: [64, 64])  #: observation net widths (next_state)
 
     # --- policy ---
     policy_hidden: list[int] = field(default_factory=lambda: [64, 64])
     policy_lr: float = 1e-2
     policy_iterations: int = 60  #: Adam steps per episode
     policy_reset: bool = True  #: re-initialise policy and its optimiser before every update (else warm start)
+    #: keep the previous policy when it scores higher than the newly optimised one on the refitted model
+    keep_incumbent: bool = True
     logit_bound: float | None = 3.0  #: policy logits = b tanh(raw / b), keeps the softmax from saturating
     policy_input_gain: float = 5.0  #: multiplies the scaled state (about [-1, 1]) before the policy network
     execution: str = "greedy"  #: training moves: greedy (argmax) or sample from the policy
@@ -62,8 +69,13 @@ class PilcoParams:
     #: blend the categorical heads towards a uniform prior away from visited states (GP-like epistemic prior);
     #: 0 = pure Deep PILCO. Lengthscale in scaled state units (ArenaEnv: 1 m = 0.2 in x, 0.29 in y).
     novelty_lengthscale: float = 0.1
-    #: ArenaEnv: that prior's weight on N_E = target (0 = uniform over 0..slots, 1 = R-max-like optimism)
+    #: ArenaEnv: that prior's weight on N_E = target (0 = uniform over 0..slots, 1 = R-max-like optimism), the
+    #: value after the decay below
     novelty_optimism: float = 0.5
+    #: ArenaEnv: the optimism of the first learning episode; it decays linearly to ``novelty_optimism``
+    novelty_optimism_start: float = 1.0
+    #: learning episodes over which the prior decays from its start value to its final one (0 = no decay)
+    novelty_decay_episodes: int = 3
 
     # --- warm start from another run ---
     init_from: str | None = None  #: run directory whose transitions seed the data set
@@ -74,7 +86,7 @@ class PilcoParams:
         _check(self.train_episodes >= 1, f"algo.train_episodes = {self.train_episodes} must be at least 1")
         _check(self.random_episodes >= 1, f"algo.random_episodes = {self.random_episodes} must be at least 1")
         _check(0.0 <= self.dropout < 1.0, f"algo.dropout = {self.dropout} must lie in [0, 1)")
-        for key in ("hidden", "policy_hidden"):
+        for key in ("hidden", "class_hidden", "policy_hidden"):
             sizes = list(getattr(self, key))
             _check(len(sizes) >= 1 and min(sizes) >= 1, f"algo.{key} = {sizes} must be positive layer sizes")
         for key in ("policy_input_gain", "model_lr", "policy_lr", "gumbel_temperature", "grad_clip", "min_noise_std"):
@@ -83,7 +95,9 @@ class PilcoParams:
             _check(getattr(self, key) >= 1, f"algo.{key} = {getattr(self, key)} must be at least 1")
         _check(self.novelty_lengthscale >= 0, f"algo.novelty_lengthscale = {self.novelty_lengthscale} must be >= 0")
         _check(self.logit_bound is None or self.logit_bound > 0, f"algo.logit_bound = {self.logit_bound} must be > 0")
-        _check(0 <= self.novelty_optimism <= 1, f"algo.novelty_optimism = {self.novelty_optimism} must lie in [0, 1]")
+        for key in ("novelty_optimism", "novelty_optimism_start"):
+            _check(0 <= getattr(self, key) <= 1, f"algo.{key} = {getattr(self, key)} must lie in [0, 1]")
+        _check(self.novelty_decay_episodes >= 0, f"algo.novelty_decay_episodes = {self.novelty_decay_episodes} < 0")
         _check(self.weight_decay >= 0, f"algo.weight_decay = {self.weight_decay} must be non-negative")
         _check(self.jitter >= 0, f"algo.jitter = {self.jitter} must be non-negative")
         _check(self.max_jitter_tries >= 0, f"algo.max_jitter_tries = {self.max_jitter_tries} must be >= 0")
@@ -96,6 +110,7 @@ class PilcoParams:
         _check(self.particles >= 2, f"algo.particles = {self.particles} must be at least 2 (moment matching)")
         _check(self.relaxation in RELAXATIONS, f"algo.relaxation = {self.relaxation!r} must be one of {RELAXATIONS}")
         _check(self.covariance in COVARIANCES, f"algo.covariance = {self.covariance!r} must be one of {COVARIANCES}")
+        _check(self.class_input in CLASS_INPUTS, f"algo.class_input = {self.class_input!r} not in {CLASS_INPUTS}")
         _check(self.execution in EXECUTIONS, f"algo.execution = {self.execution!r} must be one of {EXECUTIONS}")
         _check(self.init_from is not None or not self.init_model, "algo.init_model = true needs algo.init_from")
 

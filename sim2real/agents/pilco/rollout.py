@@ -142,12 +142,14 @@ def _moment_match(
         mean = (w.unsqueeze(-1) * next_state).sum(1)
         var = (w.unsqueeze(-1) * (next_state - mean.unsqueeze(1)) ** 2).sum(1) + noise_var
         return mean + z * torch.sqrt(var + cfg.jitter)
-    mean = torch.einsum("kb,kbd->d", weights, next_state)
-    diff = next_state - mean
+    w = weights.reshape(1, -1)  # (1, K B); plain matmuls, einsum's parsing is a measurable share of a rollout
+    flat = next_state.reshape(w.shape[1], -1)  # (K B, Dc)
+    mean = (w @ flat)[0]
+    diff = flat - mean
     if cfg.covariance == "diag":
-        var = torch.einsum("kb,kbd->d", weights, diff**2) + noise_var
+        var = (w @ diff**2)[0] + noise_var
         return mean + z * torch.sqrt(var + cfg.jitter)
-    cov = torch.einsum("kb,kbd,kbe->de", weights, diff, diff) + torch.diag(noise_var)
+    cov = (diff.T * w) @ diff + torch.diag(noise_var)
     eye = torch.eye(cov.shape[0])
     jitter = cfg.jitter
     for attempt in range(cfg.max_jitter_tries + 1):
@@ -193,6 +195,8 @@ def expected_return(
         )
         delta_n, logits = model(flat, masks)
         next_state = state.unsqueeze(1) + (delta_n * model.delta_std + model.delta_mean).view(k, b, -1)
+        if logits is None:  # the categorical heads read the predicted next state
+            logits = model.observe(scaler(next_state).reshape(k * b, -1), masks)
         next_probs = [torch.softmax(part, -1).view(k, b, -1) for part in model.split_logits(logits)]
         if prior is not None:
             next_probs = prior.blend(scaler(next_state), next_probs)

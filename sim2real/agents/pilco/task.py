@@ -28,6 +28,8 @@ class PilcoTask:
         start_observation: the nominal reset observation (only used to rebuild transitions from steps.csv).
         class_prior: per categorical dim, the class distribution assumed away from the data (default uniform),
             see :class:`sim2real.agents.pilco.rollout.NoveltyPrior`.
+        optimistic_prior: the class prior of the first learning episode (default: ``class_prior``); the agent
+            moves it linearly to ``class_prior`` over ``novelty_decay_episodes`` learning episodes.
     """
 
     observation_space: gym.spaces.Box
@@ -38,6 +40,7 @@ class PilcoTask:
     categorical: dict[int, int] = field(default_factory=dict)
     start_observation: np.ndarray | None = None
     class_prior: list[np.ndarray] | None = None
+    optimistic_prior: list[np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.observation_space, gym.spaces.Box) or len(self.observation_space.shape) != 1:
@@ -54,8 +57,12 @@ class PilcoTask:
             raise ValueError("Deep PILCO needs at least one continuous state dimension")
         if self.class_prior is None:
             self.class_prior = [np.full(c, 1.0 / c) for c in self.classes]
-        if [len(q) for q in self.class_prior] != self.classes:
-            raise ValueError(f"class_prior sizes {[len(q) for q in self.class_prior]} != classes {self.classes}")
+        if self.optimistic_prior is None:
+            self.optimistic_prior = [np.array(q) for q in self.class_prior]
+        for name in ("class_prior", "optimistic_prior"):
+            sizes = [len(q) for q in getattr(self, name)]
+            if sizes != self.classes:
+                raise ValueError(f"{name} sizes {sizes} != classes {self.classes}")
 
     @property
     def continuous_dims(self) -> list[int]:
@@ -81,10 +88,13 @@ class PilcoTask:
         return cont, np.clip(classes, 0, np.array(self.classes, dtype=np.int64) - 1)
 
 
-def arena_task(env: gym.Env, state_dims: list[int] | None = None, optimism: float = 0.0) -> PilcoTask:
+def arena_task(
+    env: gym.Env, state_dims: list[int] | None = None, optimism: float = 0.0, start_optimism: float | None = None
+) -> PilcoTask:
     """The task of :class:`sim2real.envs.arena_env.ArenaEnv`: reward = P(N_E = target) of the next state.
 
-    ``optimism`` in [0, 1] moves the N_E prior away from the data from uniform towards N_E = target.
+    ``optimism`` in [0, 1] moves the N_E prior away from the data from uniform towards N_E = target;
+    ``start_optimism`` (default ``optimism``) is the same for the first learning episode.
 
     Default state: estimated x, y (continuous) and N_E (categorical, 0 .. detection_slots); the enemy slots are
     left out (the enemies never move, so they are a function of the position).
@@ -105,8 +115,12 @@ def arena_task(env: gym.Env, state_dims: list[int] | None = None, optimism: floa
     start[:2] = base.world.case.start
     start[count_dim] = 0.0  # N_E at the reset is not in steps.csv; the paper's start zones see no enemy
     n_classes = categorical[count_dim]
-    prior = np.full(n_classes, (1.0 - optimism) / n_classes)
-    prior[target] += optimism
+
+    def prior(weight: float) -> np.ndarray:
+        q = np.full(n_classes, (1.0 - weight) / n_classes)
+        q[target] += weight
+        return q
+
     return PilcoTask(
         base.observation_space,
         base.action_space,
@@ -115,7 +129,8 @@ def arena_task(env: gym.Env, state_dims: list[int] | None = None, optimism: floa
         dims,
         categorical,
         start,
-        [prior],
+        [prior(optimism)],
+        [prior(optimism if start_optimism is None else start_optimism)],
     )
 
 
