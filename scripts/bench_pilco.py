@@ -26,6 +26,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 
@@ -40,7 +41,6 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
 
 def run_own_loop(case: str, backend: str, seed: int, episodes: int, tests: int, overrides: dict) -> dict[str, Any]:
     """One run with a minimal loop equal to the runner's: train episodes (explore, learn), then greedy tests."""
-    import numpy as np
     import torch
 
     from sim2real.agents.pilco.agent import make_agent
@@ -85,17 +85,23 @@ def run_own_loop(case: str, backend: str, seed: int, episodes: int, tests: int, 
             compute.append(spent)
             cpu.append(cpu_spent)
     test = [episode(False)[0] for _ in range(tests)]
-    first = next((i + 1 for i, r in enumerate(rewards) if r >= optimal - 1e-9), None)
+    return {**run_result(case, seed, optimal, rewards, test, compute), "cpu_s": cpu, "nan": nan_seen}
+
+
+def run_result(
+    case: str, seed: int, optimal: float, train_rewards: list[float], test_rewards: list[float], compute: list[float]
+) -> dict[str, Any]:
+    """One run's record: ``episodes_to_optimal`` is the 1-based first training episode reaching the optimum."""
+    first = next((i + 1 for i, r in enumerate(train_rewards) if r >= optimal - 1e-9), None)
     return {
         "case": case,
         "seed": seed,
         "optimal": optimal,
-        "train_rewards": rewards,
+        "train_rewards": train_rewards,
         "episodes_to_optimal": first,
-        "final_test_reward": float(np.mean(test)) if test else float("nan"),
+        "final_test_reward": float(np.mean(test_rewards)) if test_rewards else float("nan"),
         "compute_s": compute,
-        "cpu_s": cpu,
-        "nan": nan_seen,
+        "nan": False,
     }
 
 
@@ -115,21 +121,13 @@ def run_real_runner(case: str, backend: str, seed: int, episodes: int, tests: in
         if proc.returncode != 0:
             return {"case": case, "seed": seed, "error": proc.stderr[-2000:], "nan": True}
         table = pd.read_csv(Path(tmp) / "run" / "episodes.csv")
+    from sim2real.agents.pilco.params import PilcoParams
+
     train, test = table[table.phase == "train"], table[table.phase == "test"]
+    random_episodes = int(overrides.get("random_episodes", PilcoParams.random_episodes))
+    compute = train.compute_s.tolist()[random_episodes - 1 :]
     optimal = float(table.optimal_reward.iloc[0])
-    rewards = train.reward.tolist()
-    first = next((i + 1 for i, r in enumerate(rewards) if r >= optimal - 1e-9), None)
-    random_episodes = int(overrides.get("random_episodes", 2))
-    return {
-        "case": case,
-        "seed": seed,
-        "optimal": optimal,
-        "train_rewards": rewards,
-        "episodes_to_optimal": first,
-        "final_test_reward": float(test.reward.mean()) if len(test) else float("nan"),
-        "compute_s": train.compute_s.tolist()[random_episodes - 1 :],
-        "nan": False,
-    }
+    return run_result(case, seed, optimal, train.reward.tolist(), test.reward.tolist(), compute)
 
 
 def _job(args: tuple) -> dict[str, Any]:

@@ -24,7 +24,21 @@ def format_cell(value: Any) -> Any:
     return value
 
 
-class CsvTable:
+class _AppendedFile:
+    """The size and closing of an append-only log whose open text file is ``self._file``."""
+
+    _file: Any
+
+    def size_bytes(self) -> int:
+        """Bytes written so far (flushed first): what a checkpoint records to cut the file back to."""
+        self._file.flush()
+        return self._file.tell()
+
+    def close(self) -> None:
+        self._file.close()
+
+
+class CsvTable(_AppendedFile):
     """One CSV file with a header row; :meth:`write` appends and flushes a row.
 
     Args:
@@ -55,14 +69,6 @@ class CsvTable:
         self._writer.writerow({key: format_cell(value) for key, value in row.items()})
         self._file.flush()
 
-    def size_bytes(self) -> int:
-        """Bytes written so far (everything is flushed)."""
-        self._file.flush()
-        return self._file.tell()
-
-    def close(self) -> None:
-        self._file.close()
-
 
 def truncate_file(path: Path, size_bytes: int) -> None:
     """Cut ``path`` back to ``size_bytes`` bytes; raises when it is shorter (rows would be missing)."""
@@ -73,7 +79,7 @@ def truncate_file(path: Path, size_bytes: int) -> None:
         file.truncate(size_bytes)
 
 
-class JsonLines:
+class JsonLines(_AppendedFile):
     """An append-only JSON-lines file (one object per line, flushed), cut back like :class:`CsvTable`."""
 
     def __init__(self, path: Path, resume_bytes: int | None = None) -> None:
@@ -87,10 +93,3 @@ class JsonLines:
         clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in record.items()}
         self._file.write(json.dumps(clean, allow_nan=False) + "\n")
         self._file.flush()
-
-    def size_bytes(self) -> int:
-        self._file.flush()
-        return self._file.tell()
-
-    def close(self) -> None:
-        self._file.close()
