@@ -22,6 +22,7 @@ output:
   progress: true         # tqdm bar on a terminal; plain lines (every log_every episodes) otherwise
   log_every: 10
 torch_threads: 1
+torch_flush_denormal: true  # flush denormal floats to zero (x86): trained networks produce them, 2-3x slower fits
 
 hydra:
   run:

@@ -13,16 +13,11 @@ import torch
 from sim2real.agents.pilco.agent import PilcoAgent, make_agent
 from sim2real.agents.pilco.model import DropoutDynamics, TransitionBatch, fit_model
 from sim2real.agents.pilco.params import PilcoParams
-from sim2real.agents.pilco.rollout import (
-    RolloutSettings,
-    RolloutStats,
-    _moment_match,
-    draw_common_noise,
-    expected_return,
-)
+from sim2real.agents.pilco.rollout import cholesky_factor, draw_common_noise, expected_return, jitter_ladder
 from sim2real.agents.pilco.task import PilcoTask
 from sim2real.config.presets import build_params, preset
 from sim2real.envs.arena_env import ArenaEnv
+from sim2real.envs.model_task import ModelTask
 from sim2real.oracle import solve_case
 
 torch.set_num_threads(1)
@@ -31,7 +26,14 @@ torch.set_num_threads(1)
 #: optimum 5 of 6 (east, east, then stay against the enemy).
 TINY_ARENA = {"name": "tiny", "size": [4.0, 2.0], "cell_size": 1.0, "obstacles": {"W": [1.9, 0.0, 2.1, 1.2]}}
 TINY_CASE = {"name": "tiny1", "start": [0.5, 0.5], "enemies": [[3.5, 0.5, 90.0]], "target": 1, "episode_length": 6}
-FAST = {"model_iterations": 100, "policy_iterations": 30, "particles": 10, "hidden": [64, 64], "random_episodes": 1}
+FAST = {
+    "model_iterations": 100,
+    "policy_iterations": 30,
+    "particles": 10,
+    "hidden": [64, 64],
+    "random_episodes": 1,
+    "compile": "false",
+}
 
 
 def tiny_env() -> ArenaEnv:
@@ -112,16 +114,16 @@ def _noise(agent: PilcoAgent, seed: int):
     starts = np.stack([ep["obs"][0] for ep in agent.episodes])
     cont, classes = (torch.as_tensor(a) for a in agent.task.split(starts))
     gen = torch.Generator().manual_seed(seed)
-    return draw_common_noise(cont, classes, agent.model, 10, agent.settings.horizon, None, gen)
+    pick = torch.randint(len(cont), (10,), generator=gen)
+    return draw_common_noise(cont[pick], classes[pick], agent.model, agent.horizon, None, gen)
 
 
 def test_fixed_masks_and_noise_give_identical_rollouts():
     _, agent = _trained_tiny_agent()
-    args = (agent.model, agent.policy, agent.scaler, agent.task.reward_fn)
-    prior = agent._novelty_prior()
-    first = expected_return(*args, _noise(agent, 3), agent.settings, prior=prior)
-    again = expected_return(*args, _noise(agent, 3), agent.settings, prior=prior)
-    other = expected_return(*args, _noise(agent, 4), agent.settings, prior=prior)
+    problem, params = agent.rollout_problem(), agent.policy.population()
+    first = expected_return(problem, params, _noise(agent, 3)).objective
+    again = expected_return(problem, params, _noise(agent, 3)).objective
+    other = expected_return(problem, params, _noise(agent, 4)).objective
     assert torch.equal(first, again)
     assert not torch.equal(first, other)
 
@@ -142,24 +144,21 @@ def test_learns_the_tiny_arena_in_a_few_episodes():
     assert play(env, agent, False) >= optimum
 
 
-def _agent_inputs(agent: PilcoAgent):
-    starts = np.stack([ep["obs"][0] for ep in agent.episodes])
-    cont, classes = (torch.as_tensor(a) for a in agent.task.split(starts))
-    return cont, classes, agent._novelty_prior()
-
-
 def test_the_better_of_new_and_previous_policy_is_kept():
+    from sim2real.agents.pilco.search import SearchStats
+
     env = tiny_env()
     agent = make_agent(PilcoParams(**FAST), env, seed=0)
     for episode in range(6):
         play(env, agent, True, seed=episode)
-    trained = agent._policy_snapshot()
-    untrained = agent._new_policy().state_dict()
-    agent.policy.load_state_dict(untrained)
-    assert agent._keep_better(trained, *_agent_inputs(agent))  # the trained incumbent wins and is loaded
-    assert all(torch.equal(v, trained[k]) for k, v in agent.policy.state_dict().items())
-    assert not agent._keep_better(untrained, *_agent_inputs(agent))  # the untrained one loses
-    assert all(torch.equal(v, trained[k]) for k, v in agent.policy.state_dict().items())
+    trained = agent.policy.flat()
+    untrained = agent._new_policy().flat()
+    agent.policy.load_flat(untrained)
+    problem = agent.rollout_problem()
+    assert agent._keep_better(trained, problem, SearchStats())  # the trained incumbent wins and is loaded
+    assert torch.equal(agent.policy.flat(), trained)
+    assert not agent._keep_better(untrained, problem, SearchStats())  # the untrained one loses
+    assert torch.equal(agent.policy.flat(), trained)
 
 
 def test_novelty_prior_decays_from_optimistic_to_final():
@@ -175,15 +174,20 @@ def test_novelty_prior_decays_from_optimistic_to_final():
 
 
 def test_cholesky_failure_falls_back_and_is_counted():
-    cfg = RolloutSettings(10, 1.0, True, "full", 0.0, 1, "expectation", 0.5, 1e-3, False)
-    bad = torch.full((4, 1, 2), float("nan"))
-    stats = RolloutStats()
-    _moment_match(bad, torch.full((4, 1), 0.25), torch.zeros(2), torch.zeros(4, 2), cfg, stats)
-    assert stats.cholesky_failures == 1 and stats.jitter_retries == 1
-    degenerate = torch.ones((4, 1, 2))  # all particles equal, no noise, no jitter: singular covariance
-    stats = RolloutStats()
-    out = _moment_match(degenerate, torch.full((4, 1), 0.25), torch.zeros(2), torch.zeros(4, 2), cfg, stats)
-    assert torch.isfinite(out).all() and stats.jitter_retries == 1 and stats.cholesky_failures == 0
+    ladder = jitter_ladder(0.0, 1)  # tries: 0, 1e-7; then the diagonal fallback
+    bad = torch.full((1, 2, 2), float("nan"))
+    _, retries, failed = cholesky_factor(bad, ladder)
+    assert failed.tolist() == [True] and retries.tolist() == [1]
+    singular = torch.ones((1, 2, 2), requires_grad=True)  # rank one: the first try fails, the jittered one works
+    factor, retries, failed = cholesky_factor(singular, ladder)
+    assert torch.isfinite(factor).all() and retries.tolist() == [1] and failed.tolist() == [False]
+    factor.sum().backward()
+    assert torch.isfinite(singular.grad).all()
+    negative = torch.tensor([[[1.0, 0.0], [0.0, -1.0]]], requires_grad=True)  # no jitter helps: the diagonal is used
+    factor, retries, failed = cholesky_factor(negative, ladder)
+    assert failed.tolist() == [True] and torch.isfinite(factor).all()
+    factor.sum().backward()
+    assert torch.isfinite(negative.grad).all()
 
 
 def test_state_dict_resume_reproduces_the_uninterrupted_run(tmp_path):
@@ -263,28 +267,30 @@ def line_task(env: LineWorld) -> PilcoTask:
     the step-shaped zone probability only 2 of 6 seeds learned within 6 episodes (measured), 6 of 6 with this.
     """
 
-    def zone_reward(next_state, class_probs):
+    def zone_reward(state, action, next_state, class_probs):
         return class_probs[0][..., 1]
 
-    def saturating_reward(next_state, class_probs):
+    def saturating_reward(state, action, next_state, class_probs):
         return torch.exp(-0.5 * ((next_state[..., 0] - 0.85) / 0.3) ** 2)
 
-    reward_fn = saturating_reward if env.box else zone_reward
-    return PilcoTask(env.observation_space, env.action_space, reward_fn, horizon=8, categorical={1: 2})
+    reward = saturating_reward if env.box else zone_reward
+    return PilcoTask(
+        env.observation_space, env.action_space, ModelTask(reward=reward, episode_length=8, categorical={1: 2})
+    )
 
 
 @pytest.mark.parametrize("box_action", [False, True])
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_generic_api_learns_a_synthetic_env(box_action, seed):
     env = LineWorld(box_action)
-    agent = PilcoAgent(PilcoParams(**{**FAST, "policy_iterations": 40}), line_task(env), seed=seed)
+    agent = PilcoAgent(params=PilcoParams(**{**FAST, "policy_iterations": 40}), task=line_task(env), seed=seed)
     for episode in range(6):
         play(env, agent, True, seed=episode)
     assert play(env, agent, False) >= 3  # from -0.5 the zone is 5 moves away: 4 of 8 at best
 
 
 def test_make_agent_rejects_an_env_whose_reward_it_does_not_know():
-    with pytest.raises(TypeError, match="PilcoTask"):
+    with pytest.raises(TypeError, match="task=<a ModelTask>"):
         make_agent(PilcoParams(), LineWorld(), seed=0)
 
 

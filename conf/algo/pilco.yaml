@@ -1,5 +1,6 @@
-# Deep PILCO (Gal et al. 2016 with the changes of Gamboa Higuera et al. 2018). Every value is overridable as
-# algo.<key>=...; the schema and its checks are sim2real/agents/pilco/params.py (PilcoParams).
+# Deep PILCO (Gal et al. 2016 with the changes of Gamboa Higuera et al. 2018), tuned for the arena: use it for
+# grid moves with a sparse categorical reward (N_E = target). Continuous control: algo=pilco_control.
+# Every value is overridable as algo.<key>=...; the schema and its checks are sim2real/agents/pilco/params.py.
 name: pilco
 train_episodes: 30            # the default of train.episodes for this algorithm
 random_episodes: 2            # episodes of uniformly random moves before the first model fit
@@ -30,10 +31,21 @@ execution: greedy             # training moves: greedy or sample
 relaxation: expectation       # exact expectation over the moves, or gumbel (straight-through, pre-drawn noise)
 gumbel_temperature: 0.5
 
+# Policy search: adam (gradients through the rollout) or cmaes (pycma, the whole population as one batched rollout)
+optimizer: adam
+cmaes_popsize: null           # null: pycma's 4 + 3 ln(n parameters)
+cmaes_sigma0: 0.5
+cmaes_generations: 30         # per episode, restarts included
+cmaes_restarts: 0             # IPOP restarts (population x 2) when CMA-ES stops early
+workers: 1                    # torch threads during the policy search (restored afterwards)
+compile: auto                 # torch.compile the rollout: auto (when an episode has >= 500 rollout steps), true, false
+compile_cache: outputs/torch_compile_cache   # inductor's persistent cache: only the first run compiles cold
+
 # Particle evaluation
 particles: 20                 # K
-horizon: null                 # rollout steps; null = the episode length (10)
+horizon: null                 # planning horizon; null = the task's episode length (10)
 discount: 1.0
+start_distribution: null      # observed | gaussian | task; null = the task's choice (arena: observed starts)
 moment_matching: true
 covariance: full              # full (Cholesky) or diag
 jitter: 1.0e-6                # m^2 on the covariance diagonal
@@ -48,6 +60,7 @@ init_model: false
 # Exploration: away from visited states the N_E probabilities revert to a uniform prior, like a GP's posterior
 # (MC dropout alone extrapolates confidently and never explores this sparse reward). 0 = pure Deep PILCO.
 novelty_lengthscale: 0.1      # scaled state units (x: 1 m = 0.2, y: 1 m = 0.29)
+novelty_capacity: 256         # visited states kept (fixed size: exact until full, then merged on a grid)
 novelty_optimism: 0.5         # the prior's extra weight on N_E = target (0: uniform over 0..3, 1: R-max-like)
 novelty_optimism_start: 1.0   # optimism of the first learning episode, decaying linearly to novelty_optimism
 novelty_decay_episodes: 3     # learning episodes of that decay (0: novelty_optimism throughout)

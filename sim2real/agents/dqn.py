@@ -119,7 +119,10 @@ def warm_up(params: DQNParams, env: gym.Env) -> None:
     np.random.set_state(np_state)
 
 
-def make_agent(params: DQNParams, env: gym.Env, seed: int) -> DQNAgent:
-    """The DQN agent for ``env`` (Box observations, Discrete actions); torch and numpy are seeded by the runner."""
+def make_agent(params: DQNParams, env: gym.Env, seed: int, *, task: Any = None) -> DQNAgent:
+    """The DQN agent for ``env`` (Box observations, Discrete actions); torch and numpy are seeded by the runner.
+
+    ``task`` (a :class:`~sim2real.envs.model_task.ModelTask`) is for model-based learners; DQN ignores it.
+    """
     warm_up(params, env)
     return DQNAgent(params, env.observation_space, env.action_space, seed)

@@ -55,6 +55,6 @@ class RandomAgent:
         self.rng.bit_generator.state = state["rng"]
 
 
-def make_agent(params: RandomParams, env: gym.Env, seed: int) -> RandomAgent:
-    """A random agent over ``env``'s Discrete action space."""
+def make_agent(params: RandomParams, env: gym.Env, seed: int, *, task: Any = None) -> RandomAgent:
+    """A random agent over ``env``'s Discrete action space (``task``, a ModelTask, is ignored)."""
     return RandomAgent(int(env.action_space.n), seed)

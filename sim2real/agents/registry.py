@@ -1,8 +1,10 @@
 """Algorithm name (``algo.name`` in the config) -> its parameter schema and its agent factory.
 
 ``params`` names a light module's dataclass (the schema of ``conf/algo/<name>.yaml``; importing it must not import
-torch or tianshou, so config errors are reported fast). ``factory`` names ``make_agent(params, env, seed) -> Agent``,
-imported only when that algorithm runs.
+torch or tianshou, so config errors are reported fast). ``factory`` names
+``make_agent(params, env, seed, *, task=None) -> Agent``, imported only when that algorithm runs: ``task`` is the
+:class:`~sim2real.envs.model_task.ModelTask` of a Gymnasium task (None for the arena, whose env carries its own);
+model-based learners (Deep PILCO) need it, the others accept and ignore it.
 """
 
 from __future__ import annotations
@@ -42,5 +44,5 @@ def params_class(name: str) -> type:
 
 
 def agent_factory(name: str) -> Any:
-    """``make_agent(params, env, seed)`` of algorithm ``name``."""
+    """``make_agent(params, env, seed, *, task=None)`` of algorithm ``name``."""
     return _load(_entry(name).factory)

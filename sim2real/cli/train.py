@@ -102,6 +102,7 @@ def build_run(cfg: DictConfig, run_dir: Path):
     from sim2real.runner.run import RunSpec
 
     torch.set_num_threads(int(cfg.torch_threads))
+    torch.set_flush_denormal(bool(cfg.get("torch_flush_denormal", True)))
     seed = int(cfg.seed)
     seed_everything(seed)  # in every job: joblib's loky workers are reused across jobs
     agent = agent_factory(sections["algo"].name)(sections["algo"], env, seed)

@@ -75,6 +75,7 @@ class TrainConfig:
     resume: str | None = None  #: a run dir to continue (``sim2real-train resume=<run dir>``)
     output: OutputSection = field(default_factory=OutputSection)
     torch_threads: int = 1  #: torch.set_num_threads; 1 is fastest for these tiny networks
+    torch_flush_denormal: bool = True  #: torch.set_flush_denormal: denormal floats made Deep PILCO's fits 2-3x slower
     arena: ArenaParams = MISSING
     case: Case = MISSING
     detection: DetectionParams = MISSING

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import time
 from typing import Any
@@ -10,21 +11,26 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from sim2real.agents.pilco.compiled import RolloutRunner
 from sim2real.agents.pilco.data import load_init_run
-from sim2real.agents.pilco.model import DropoutDynamics, TransitionBatch, fit_model
+from sim2real.agents.pilco.model import DropoutDynamics, TransitionBatch, fit_model, freeze_dynamics
+from sim2real.agents.pilco.novelty import NoveltyPrior, novelty_prior
 from sim2real.agents.pilco.params import PilcoParams
 from sim2real.agents.pilco.policy import Policy, StateScaler
 from sim2real.agents.pilco.rollout import (
-    NoveltyPrior,
+    CommonNoise,
+    RolloutProblem,
     RolloutSettings,
-    RolloutStats,
     draw_common_noise,
     expected_return,
+    jitter_ladder,
     model_inputs,
     one_hot_classes,
     policy_inputs,
 )
-from sim2real.agents.pilco.task import PilcoTask, arena_task, is_arena_env
+from sim2real.agents.pilco.search import CmaesSettings, SearchStats, adam_search, cmaes_search, intra_op_threads
+from sim2real.agents.pilco.task import PilcoTask, arena_task, is_arena_env, task_for_env
+from sim2real.envs.model_task import ModelTask
 
 STATE_FORMAT = "sim2real.pilco/1"  #: tag of :meth:`PilcoAgent.state_dict`, found again by ``algo.init_from``
 
@@ -33,16 +39,22 @@ class PilcoAgent:
     """Deep PILCO on a :class:`PilcoTask`.
 
     The data set is a list of episodes, each a dict of numpy arrays ``obs`` (T, D), ``actions`` (T,) or (T, Da),
-    ``next_obs`` (T, D), ``rewards`` (T,). After ``random_episodes`` episodes of random moves, every
-    :meth:`end_episode` refits the (warm-started) model and runs ``policy_iterations`` Adam steps on the particle
-    objective.
+    ``next_obs`` (T, D), ``rewards`` (T,). After ``random_episodes`` episodes of random actions, every
+    :meth:`end_episode` refits the (warm-started) model and searches a policy on the particle objective (Adam or
+    CMA-ES). Construction changes no process-wide torch state (threads, denormals): the runner sets those.
+
+    State scaling: the continuous state is mapped by (s - centre) / scale to about [-1, 1] for the model's and the
+    policy's inputs, from ``ModelTask.state_scale`` when given, else the observation space's bounds where they are
+    finite, else the data's mean and standard deviation at the first model fit (fixed from then on).
     """
 
-    def __init__(self, params: PilcoParams, task: PilcoTask, seed: int) -> None:
-        torch.set_num_threads(1)
-        torch.set_flush_denormal(True)  # denormal floats made the fits 2-3x slower on x86 (measured)
+    def __init__(self, *, params: PilcoParams, task: PilcoTask, seed: int) -> None:
         self.params = params
         self.task = task
+        self.horizon = params.horizon or task.episode_length
+        if self.horizon > task.episode_length:
+            raise ValueError(f"algo.horizon = {params.horizon} exceeds the task's episode length {task.episode_length}")
+        self.start_kind = task.start_kind(params.start_distribution)
         self.generator = torch.Generator().manual_seed(int(seed))
         self.rng = np.random.default_rng(seed)
         n_cont, classes = len(task.continuous_dims), task.classes
@@ -67,23 +79,29 @@ class PilcoAgent:
         self._policy_shape = (n_cont + cat_in, self.n_actions or action_enc, task.discrete, low, high)
         self.policy = self._new_policy()
         self.scaler = StateScaler(n_cont)
-        self._init_scaler_from_bounds()
-        self.model_opt = torch.optim.Adam(self.model.parameters(), lr=params.model_lr, weight_decay=params.weight_decay)
-        self.policy_opt = torch.optim.Adam(self.policy.parameters(), lr=params.policy_lr)
+        if (bounds := task.scale_bounds()) is not None:
+            low_s, high_s = (torch.as_tensor(b, dtype=torch.float32) for b in bounds)
+            self.scaler.set((low_s + high_s) / 2.0, (high_s - low_s) / 2.0)
+        self.model_opt = torch.optim.Adam(
+            self.model.parameters(), lr=params.model_lr, weight_decay=params.weight_decay, fused=True
+        )
+        self.policy_opt = torch.optim.Adam(self.policy.parameters(), lr=params.policy_lr, fused=True)
         self.episodes: list[dict[str, np.ndarray]] = []
         self.current: list[tuple[np.ndarray, Any, float, np.ndarray]] = []
         self.learn_steps = 0
         self.settings = RolloutSettings(
-            horizon=params.horizon or task.horizon,
+            horizon=self.horizon,
             discount=params.discount,
             moment_matching=params.moment_matching,
             covariance=params.covariance,
-            jitter=params.jitter,
-            max_jitter_tries=params.max_jitter_tries,
+            jitter_ladder=jitter_ladder(params.jitter, params.max_jitter_tries),
             relaxation=params.relaxation,
             temperature=params.gumbel_temperature,
-            min_noise_std=params.min_noise_std,
             categorical_inputs=params.categorical_inputs,
+        )
+        search_steps = params.policy_iterations if params.optimizer == "adam" else params.cmaes_generations
+        self.runner = RolloutRunner(
+            mode=params.compile, cache_dir=params.compile_cache, steps_per_episode=search_steps * self.horizon
         )
         if params.init_from:
             episodes, model_state = load_init_run(params.init_from, task, STATE_FORMAT, params.init_model)
@@ -103,7 +121,7 @@ class PilcoAgent:
         with torch.no_grad():
             out = self.policy(self._policy_input(obs))[0]
         if not self.task.discrete:
-            return out.numpy().astype(self.task.action_space.dtype)
+            return out.numpy().astype(self.task.action_space.dtype).reshape(self.task.action_space.shape)
         probs = out.double().numpy()
         if explore and self.params.execution == "sample":
             return int(self.rng.choice(len(probs), p=probs / probs.sum()))
@@ -126,7 +144,8 @@ class PilcoAgent:
         info = self._fit_model()
         info["model_fit_s"] = time.perf_counter() - start
         start = time.perf_counter()
-        info.update(self._improve_policy())
+        with intra_op_threads(self.params.workers):
+            info.update(self._improve_policy())
         info["policy_s"] = time.perf_counter() - start
         info["learned"] = 1.0
         self.learn_steps += 1
@@ -149,8 +168,10 @@ class PilcoAgent:
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`state_dict`; everything is copied (the dict passed in is never aliased or changed)."""
         if state.get("format") != STATE_FORMAT:
             raise ValueError(f"not a Deep PILCO state (format {state.get('format')!r}, expected {STATE_FORMAT!r})")
+        state = copy.deepcopy(state)
         self.model.load_state_dict(state["model"])
         self.policy.load_state_dict(state["policy"])
         self.scaler.load_state_dict(state["scaler"])
@@ -180,85 +201,114 @@ class PilcoAgent:
 
     def _improve_policy(self) -> dict[str, float]:
         p = self.params
-        starts = np.stack([ep["obs"][0] for ep in self.episodes])
-        start_cont, start_classes = (torch.as_tensor(a) for a in self.task.split(starts))
-        stats, skipped, first, last = RolloutStats(), 0, float("nan"), float("nan")
-        noise, prior = None, self._novelty_prior()
-        incumbent = self._policy_snapshot() if p.keep_incumbent and self.learn_steps > 0 else None
+        problem = self.rollout_problem()
+        incumbent = self.policy.flat() if p.keep_incumbent and self.learn_steps > 0 else None
         if p.policy_reset:
             self.policy.load_state_dict(self._new_policy().state_dict())
-            self.policy_opt = torch.optim.Adam(self.policy.parameters(), lr=p.policy_lr)
-        for it in range(p.policy_iterations):
-            if it % p.crn_steps == 0:
-                noise = draw_common_noise(
-                    start_cont,
-                    start_classes,
-                    self.model,
-                    p.particles,
-                    self.settings.horizon,
-                    self.n_actions if p.relaxation == "gumbel" else None,
-                    self.generator,
-                )
-            objective = expected_return(
-                self.model, self.policy, self.scaler, self.task.reward_fn, noise, self.settings, stats, prior
+            self.policy_opt = torch.optim.Adam(self.policy.parameters(), lr=p.policy_lr, fused=True)
+        evaluate, graphs = self.runner.evaluator(problem), self.runner.new_graphs
+        if p.optimizer == "adam":
+            stats = adam_search(
+                policy=self.policy,
+                optimiser=self.policy_opt,
+                evaluate=evaluate,
+                draw_noise=self.draw_noise,
+                iterations=p.policy_iterations,
+                crn_steps=p.crn_steps,
+                grad_clip=p.grad_clip,
             )
-            if not torch.isfinite(objective):
-                skipped += 1
-                continue
-            self.policy_opt.zero_grad(set_to_none=True)
-            (-objective).backward()
-            norm = torch.nn.utils.clip_grad_norm_(self.policy.parameters(), p.grad_clip)
-            if not torch.isfinite(norm):
-                skipped += 1
-                continue
-            self.policy_opt.step()
-            first = float(objective.detach()) if it == 0 else first
-            last = float(objective.detach())
-        kept = incumbent is not None and self._keep_better(incumbent, start_cont, start_classes, prior)
+        else:
+            settings = CmaesSettings(
+                popsize=p.cmaes_popsize,
+                sigma0=p.cmaes_sigma0,
+                generations=p.cmaes_generations,
+                restarts=p.cmaes_restarts,
+                crn_steps=p.crn_steps,
+            )
+            stats = cmaes_search(
+                policy=self.policy, evaluate=evaluate, draw_noise=self.draw_noise, settings=settings, rng=self.rng
+            )
+        kept = incumbent is not None and self._keep_better(incumbent, problem, stats)
         return {
+            **stats.diagnostics(),
             "policy_kept_incumbent": float(kept),
-            "policy_objective_first": first,
-            "policy_objective_last": last,
-            "policy_skipped_steps": float(skipped),
-            "cholesky_jitter_retries": float(stats.jitter_retries),
-            "cholesky_failures": float(stats.cholesky_failures),
+            "compiled": float(self.runner.compiled),
+            # the first step of a search that built a graph holds the compile (or the cache load), forward + backward
+            "compile_s": stats.first_step_s if self.runner.new_graphs > graphs else 0.0,
         }
 
-    def _policy_snapshot(self) -> dict[str, torch.Tensor]:
-        return {k: v.detach().clone() for k, v in self.policy.state_dict().items()}
-
-    def _keep_better(
-        self,
-        incumbent: dict[str, torch.Tensor],
-        start_cont: torch.Tensor,
-        start_classes: torch.Tensor,
-        prior: NoveltyPrior | None,
-    ) -> bool:
-        """Score the new policy and ``incumbent`` on the same fresh noise; load the incumbent if it scores higher.
+    def _keep_better(self, incumbent: torch.Tensor, problem: RolloutProblem, stats: SearchStats) -> bool:
+        """Score the new policy and ``incumbent`` (flat) on the same fresh noise; load the incumbent if it is better.
 
         A fresh policy is one local optimum of a noisy objective: now and then it is worse than the one that
         earned the last episode's reward, and this guards against it.
         """
-        p = self.params
-        action_noise = self.n_actions if p.relaxation == "gumbel" else None
-        noise = draw_common_noise(
-            start_cont, start_classes, self.model, p.particles, self.settings.horizon, action_noise, self.generator
+        noise = self.draw_noise()
+        candidates = torch.stack([self.policy.flat(), incumbent])
+        with torch.no_grad():
+            result = expected_return(problem, self.policy.unflatten(candidates), noise)
+        stats.count(result)
+        new_score, old_score = (float(v) for v in result.objective)
+        if old_score > new_score:
+            self.policy.load_flat(incumbent)
+            return True
+        return False
+
+    def rollout_problem(self) -> RolloutProblem:
+        """The frozen model, task functions and policy input map of this episode's policy search."""
+        model, scaler = self.model, self.scaler
+        n_class_inputs = sum(self.task.classes) if self.params.categorical_inputs else 0
+        policy = self.policy
+        frozen = freeze_dynamics(
+            model,
+            scaler.centre,
+            scaler.scale,
+            n_class_inputs=n_class_inputs,
+            discrete_actions=self.task.discrete,
+            action_low=None if self.task.discrete else policy.action_low,
+            action_high=None if self.task.discrete else policy.action_high,
+            min_noise_std=self.params.min_noise_std,
+        )
+        gain = self.params.policy_input_gain
+        centre = torch.cat([scaler.centre, torch.zeros(n_class_inputs)])
+        policy_gain = torch.cat([gain / scaler.scale, torch.full((n_class_inputs,), gain)])
+        return RolloutProblem(
+            model=frozen,
+            reward=self.task.model.reward,
+            termination=self.task.model.termination,
+            prior=self._novelty_prior(),
+            head=policy.head,
+            policy_centre=centre,
+            policy_gain=policy_gain,
+            settings=self.settings,
         )
 
-        def score() -> float:
-            with torch.no_grad():
-                return float(
-                    expected_return(
-                        self.model, self.policy, self.scaler, self.task.reward_fn, noise, self.settings, None, prior
-                    )
-                )
+    def draw_noise(self) -> CommonNoise:
+        """Fresh common random numbers: K start particles from the start distribution, masks, resampling noise."""
+        p = self.params
+        starts, classes = self._start_particles()
+        action_noise = self.n_actions if p.relaxation == "gumbel" and self.task.discrete else None
+        return draw_common_noise(starts, classes, self.model, self.horizon, action_noise, self.generator)
 
-        new_score, new_state = score(), self._policy_snapshot()
-        self.policy.load_state_dict(incumbent)
-        if score() > new_score:
-            return True
-        self.policy.load_state_dict(new_state)
-        return False
+    def _start_particles(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """K start states (K, Dc) and classes (K, n_categorical) from the start distribution."""
+        k = self.params.particles
+        if self.start_kind == "task":
+            sampler = self.task.start_sampler("task")
+            obs = torch.as_tensor(sampler(k, self.generator), dtype=torch.float32).reshape(k, -1)
+            cont, classes = self.task.split(obs.numpy())
+            return torch.as_tensor(cont), torch.as_tensor(classes)
+        observed = np.stack([ep["obs"][0] for ep in self.episodes])
+        cont, classes = (torch.as_tensor(a) for a in self.task.split(observed))
+        if self.start_kind == "observed":
+            pick = torch.randint(len(cont), (k,), generator=self.generator)
+            return cont[pick], classes[pick]
+        mean = cont.mean(0)
+        centred = cont - mean
+        cov = centred.T @ centred / max(1, len(cont) - 1) + torch.diag((1e-3 * self.scaler.scale) ** 2)
+        z = torch.randn((k, cont.shape[1]), generator=self.generator)
+        pick = torch.randint(len(classes), (k,), generator=self.generator)
+        return mean + z @ torch.linalg.cholesky(cov).T, classes[pick]
 
     def _new_policy(self) -> Policy:
         """A fresh policy, initialised from the agent's torch generator (not the global RNG)."""
@@ -282,8 +332,13 @@ class PilcoAgent:
             return None
         visited = np.concatenate([np.concatenate([ep["obs"][:1], ep["next_obs"]]) for ep in self.episodes])
         scaled = self.scaler(torch.as_tensor(self.task.split(visited)[0]))
-        return NoveltyPrior(
-            torch.unique(torch.round(scaled, decimals=3), dim=0), self.params.novelty_lengthscale, self._class_prior()
+        return novelty_prior(
+            scaled,
+            centre=self.scaler.centre,
+            scale=self.scaler.scale,
+            lengthscale=self.params.novelty_lengthscale,
+            capacity=self.params.novelty_capacity,
+            class_prior=self._class_prior(),
         )
 
     def _class_prior(self) -> list[torch.Tensor]:
@@ -318,12 +373,6 @@ class PilcoAgent:
         probs = one_hot_classes(classes, self.task.classes) if self.params.categorical_inputs else []
         return policy_inputs(self.scaler(cont), probs)
 
-    def _init_scaler_from_bounds(self) -> None:
-        space = self.task.observation_space
-        low, high = space.low[self.task.continuous_dims], space.high[self.task.continuous_dims]
-        if np.all(np.isfinite(low)) and np.all(np.isfinite(high)):
-            self.scaler.set(torch.as_tensor((low + high) / 2.0), torch.as_tensor((high - low) / 2.0))
-
     @staticmethod
     def _episode_arrays(steps: list[tuple[np.ndarray, Any, float, np.ndarray]]) -> dict[str, np.ndarray]:
         obs, actions, rewards, next_obs = zip(*steps, strict=True)
@@ -335,14 +384,15 @@ class PilcoAgent:
         }
 
 
-def make_agent(params: PilcoParams, env: gym.Env, seed: int) -> PilcoAgent:
-    """Deep PILCO for ``env``; ArenaEnv's task (reward P(N_E = n)) is built automatically.
-
-    Other environments: build a :class:`PilcoTask` and call ``PilcoAgent(params, task, seed)``.
-    """
-    if not is_arena_env(env):
+def make_agent(params: PilcoParams, env: gym.Env, seed: int, *, task: ModelTask | None = None) -> PilcoAgent:
+    """Deep PILCO for ``env``: its :class:`PilcoTask` from ``task`` (a ModelTask), or ArenaEnv's own when None."""
+    if task is not None:
+        pilco_task = task_for_env(env, task, params.observation_dims)
+    elif is_arena_env(env):
+        pilco_task = arena_task(env, params.observation_dims, params.novelty_optimism, params.novelty_optimism_start)
+    else:
         raise TypeError(
-            f"make_agent knows the reward of ArenaEnv only; for {env} build a PilcoTask and use PilcoAgent directly"
+            f"Deep PILCO needs the task's differentiable reward for {env}: pass task=<a ModelTask> "
+            "(sim2real.envs.model_task), e.g. sim2real.envs.classic_control.pendulum()"
         )
-    task = arena_task(env, params.observation_dims, params.novelty_optimism, params.novelty_optimism_start)
-    return PilcoAgent(params, task, seed)
+    return PilcoAgent(params=params, task=pilco_task, seed=seed)

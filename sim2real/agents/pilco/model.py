@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import torch
 from torch import nn
@@ -130,6 +130,26 @@ def model_loss(
     return nll + ce, nll, ce
 
 
+def model_step(
+    model: DropoutDynamics,
+    optimiser: torch.optim.Optimizer,
+    data: TransitionBatch,
+    batch_size: int,
+    min_std: float,
+    generator: torch.Generator,
+) -> tuple[torch.Tensor, torch.Tensor] | None:
+    """One Adam step on a random minibatch with fresh dropout masks; (NLL, CE) or None when the loss is not finite."""
+    n = data.inputs.shape[0]
+    index = torch.randint(n, (min(batch_size, n),), generator=generator)
+    loss, nll, ce = model_loss(model, data.rows(index), model.draw_masks(len(index), generator), min_std)
+    if not torch.isfinite(loss):
+        return None
+    optimiser.zero_grad(set_to_none=True)
+    loss.backward()
+    optimiser.step()
+    return nll.detach(), ce.detach()
+
+
 def fit_model(
     model: DropoutDynamics,
     optimiser: torch.optim.Optimizer,
@@ -148,21 +168,115 @@ def fit_model(
     with torch.no_grad():
         model.delta_mean.copy_(data.deltas.mean(0))
         model.delta_std.copy_(data.deltas.std(0, correction=0).clamp(min=1e-2) if len(data.deltas) > 1 else 1.0)
-    n = data.inputs.shape[0]
-    skipped, nll, ce = 0, float("nan"), float("nan")
+    skipped, last = 0, None
     model.train()
     for _ in range(iterations):
-        index = torch.randint(n, (min(batch_size, n),), generator=generator)
-        batch = data.rows(index)
-        loss, nll_t, ce_t = model_loss(model, batch, model.draw_masks(len(index), generator), min_std)
-        if not torch.isfinite(loss):
-            skipped += 1
-            continue
-        optimiser.zero_grad(set_to_none=True)
-        loss.backward()
-        optimiser.step()
-        nll, ce = float(nll_t.detach()), float(ce_t.detach())
+        losses = model_step(model, optimiser, data, batch_size, min_std, generator)
+        skipped += losses is None
+        last = losses if losses is not None else last
+    nll, ce = (float("nan"), float("nan")) if last is None else (float(last[0]), float(last[1]))
     restored = not all(torch.isfinite(p).all() for p in model.parameters())
     if restored:
         model.load_state_dict(backup)
     return {"model_nll": nll, "model_ce": ce, "model_skipped_steps": float(skipped), "model_restored": float(restored)}
+
+
+@dataclass
+class FrozenDynamics:
+    """A detached snapshot of :class:`DropoutDynamics` for policy search, with the fixed affine maps folded in.
+
+    The model's parameters are constants while a policy is optimised, so no weight gradients are computed and the
+    state scaler, the action encoding and the delta normaliser are folded into the first and last layers: the
+    snapshot reads raw states (state units) and raw actions and returns the raw next state.
+
+    Attributes (``h`` = first hidden width, ``Dc`` continuous dims, ``C`` = sum of the class counts):
+        state_w: (h, Dc) first-layer weights of the raw state; ``first_b`` (h,) the folded bias.
+        class_w: (h, C) first-layer weights of the class probabilities (``categorical_inputs``), else None.
+        action_w: (h, A) first-layer weights of the raw box action, or (n, h) rows per discrete action (a table).
+        hidden: the further transition layers, (weight (out, in), bias (out,)) each.
+        delta_w, delta_b: (Dc, h_last), (Dc,): next state = state + h @ delta_w.T + delta_b, state units.
+        observe: the observation net on the raw next state (first layer folded), then ``class_w_out``/``class_b``
+            (C, h_obs), (C,); empty when the class heads read the transition features (``class_from_transition``).
+        noise_var: (Dc,) aleatoric variance, state units squared.
+        classes: classes per categorical dim.
+    """
+
+    state_w: torch.Tensor
+    first_b: torch.Tensor
+    class_w: torch.Tensor | None
+    action_w: torch.Tensor
+    hidden: list[tuple[torch.Tensor, torch.Tensor]]
+    delta_w: torch.Tensor
+    delta_b: torch.Tensor
+    observe: list[tuple[torch.Tensor, torch.Tensor]]
+    class_w_out: torch.Tensor
+    class_b: torch.Tensor
+    noise_var: torch.Tensor
+    classes: list[int] = field(default_factory=list)
+    class_from_transition: bool = False
+
+    def tensors(self) -> list[torch.Tensor]:
+        """Every tensor, in a fixed order (the compiled rollout takes them as inputs)."""
+        optional = [t for t in (self.class_w,) if t is not None]
+        pairs = [t for pair in [*self.hidden, *self.observe] for t in pair]
+        head = [self.delta_w, self.delta_b, self.class_w_out, self.class_b, self.noise_var]
+        return [self.state_w, self.first_b, *optional, self.action_w, *pairs, *head]
+
+
+def freeze_dynamics(
+    model: DropoutDynamics,
+    centre: torch.Tensor,
+    scale: torch.Tensor,
+    *,
+    n_class_inputs: int,
+    discrete_actions: bool,
+    action_low: torch.Tensor | None = None,
+    action_high: torch.Tensor | None = None,
+    min_noise_std: float,
+) -> FrozenDynamics:
+    """Snapshot ``model`` for a state scaler ``(s - centre) / scale`` and the action encoding of the agent.
+
+    Model inputs are [scaled state (Dc), class probabilities (``n_class_inputs``), action encoding]; a box action
+    a is encoded as 2 (a - low) / (high - low) - 1, a discrete one as one-hot.
+    """
+    with torch.no_grad():
+        inv = 1.0 / scale
+        n_cont = centre.shape[0]
+        first = model.hidden_layers[0]
+        w, b = first.weight.detach(), first.bias.detach()
+        w_state = w[:, :n_cont] * inv
+        bias = b - w_state @ centre
+        w_class = w[:, n_cont : n_cont + n_class_inputs].clone() if n_class_inputs else None
+        w_action = w[:, n_cont + n_class_inputs :]
+        if discrete_actions:
+            action_w = w_action.T.contiguous()  # (n, h): the first-layer term of each action
+        else:
+            gain = 2.0 / (action_high - action_low)
+            action_w = (w_action * gain).contiguous()
+            bias = bias + w_action @ (-action_low * gain - 1.0)
+        hidden = [(layer.weight.detach().clone(), layer.bias.detach().clone()) for layer in model.hidden_layers[1:]]
+        std, mean = model.delta_std, model.delta_mean
+        delta_w = model.delta_head.weight.detach() * std.unsqueeze(1)
+        delta_b = model.delta_head.bias.detach() * std + mean
+        observe = []
+        for i, layer in enumerate(model.class_layers):
+            lw, lb = layer.weight.detach(), layer.bias.detach()
+            if i == 0:
+                lw = lw * inv
+                lb = lb - lw @ centre
+            observe.append((lw.clone(), lb.clone()))
+        return FrozenDynamics(
+            state_w=w_state.contiguous(),
+            first_b=bias,
+            class_w=w_class,
+            action_w=action_w,
+            hidden=hidden,
+            delta_w=delta_w.contiguous(),
+            delta_b=delta_b,
+            observe=observe,
+            class_w_out=model.class_head.weight.detach().clone(),
+            class_b=model.class_head.bias.detach().clone(),
+            noise_var=model.noise_var(min_noise_std).detach().clone(),
+            classes=list(model.classes),
+            class_from_transition=not model.observes_state,
+        )

@@ -1,8 +1,14 @@
-"""The policy: a small tanh MLP from the scaled state to a distribution over discrete moves, or to a box action."""
+"""The policy: a small tanh MLP from the scaled state to a distribution over discrete moves, or to a box action.
+
+One implementation serves acting, gradient search and CMA-ES: :func:`policy_forward` evaluates a *population*
+of P parameter sets at once (weights with a leading P dim); the :class:`Policy` module is the population of one.
+"""
 
 from __future__ import annotations
 
 import itertools
+import math
+from dataclasses import dataclass
 
 import torch
 from torch import nn
@@ -26,10 +32,59 @@ class StateScaler(nn.Module):
         return (state - self.centre) / self.scale
 
 
+@dataclass(frozen=True)
+class PolicyHead:
+    """How the last layer's outputs become actions: probabilities (discrete) or a bounded box action.
+
+    ``low`` / ``high``: (Da,) box bounds (unused for discrete actions); ``logit_bound``: logits = b tanh(raw / b).
+    """
+
+    discrete: bool
+    low: torch.Tensor
+    high: torch.Tensor
+    logit_bound: float | None
+
+    def __call__(self, out: torch.Tensor) -> torch.Tensor:
+        if self.discrete:
+            if self.logit_bound is not None:
+                out = self.logit_bound * torch.tanh(out / self.logit_bound)
+            return torch.softmax(out, dim=-1)
+        return self.low + 0.5 * (torch.tanh(out) + 1.0) * (self.high - self.low)
+
+
+def population_linear(h: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
+    """h (P|1, N, in) -> (P, N, out) for a population of layers, weight (P, out, in), bias (P, out)."""
+    if h.shape[0] != weight.shape[0]:
+        h = h.expand(weight.shape[0], *h.shape[1:])
+    return torch.baddbmm(bias.unsqueeze(1), h, weight.transpose(1, 2))
+
+
+def policy_forward(params: list[torch.Tensor], inputs: torch.Tensor, head: PolicyHead) -> torch.Tensor:
+    """Outputs (P, N, A) of a population of MLPs on inputs (P, N, in) (or (1, N, in), shared by all P).
+
+    ``params`` alternate weights (P, out, in) and biases (P, out), layer by layer; hidden layers are tanh.
+    """
+    h = inputs
+    n_layers = len(params) // 2
+    for i in range(n_layers):
+        h = population_linear(h, params[2 * i], params[2 * i + 1])
+        if i < n_layers - 1:
+            h = torch.tanh(h)
+    return head(h)
+
+
+def fold_input(params: list[torch.Tensor], centre: torch.Tensor, gain: torch.Tensor) -> list[torch.Tensor]:
+    """The same population acting on raw inputs x instead of (x - centre) * gain: first layer folded."""
+    weight = params[0] * gain
+    bias = params[1] - (weight * centre).sum(-1)
+    return [weight, bias, *params[2:]]
+
+
 class Policy(nn.Module):
     """pi(state): action probabilities (..., n_actions) for discrete actions, else a box action (..., dim).
 
     ``action_low`` / ``action_high`` bound box actions through tanh; they are unused for discrete actions.
+    Inputs are the scaled state (and class probabilities), multiplied by ``input_gain`` before the first layer.
     """
 
     def __init__(
@@ -61,13 +116,34 @@ class Policy(nn.Module):
         self.register_buffer("action_low", low.float())
         self.register_buffer("action_high", high.float())
 
+    @property
+    def head(self) -> PolicyHead:
+        return PolicyHead(self.discrete, self.action_low, self.action_high, self.logit_bound)
+
+    @property
+    def n_parameters(self) -> int:
+        return sum(p.numel() for p in self.parameters())
+
+    def population(self) -> list[torch.Tensor]:
+        """This policy's parameters as a population of one (views, gradients flow to the module)."""
+        return [p.unsqueeze(0) for p in self.parameters()]
+
+    def unflatten(self, flat: torch.Tensor) -> list[torch.Tensor]:
+        """A population (P, n_parameters) of flat parameter vectors as :func:`policy_forward` params."""
+        shapes = [p.shape for p in self.parameters()]
+        parts = torch.split(flat, [math.prod(s) for s in shapes], dim=1)
+        return [part.reshape(flat.shape[0], *shape) for part, shape in zip(parts, shapes, strict=True)]
+
+    def flat(self) -> torch.Tensor:
+        """The parameters as one vector (n_parameters,)."""
+        return torch.nn.utils.parameters_to_vector(self.parameters()).detach()
+
+    def load_flat(self, flat: torch.Tensor) -> None:
+        torch.nn.utils.vector_to_parameters(flat.to(torch.float32), self.parameters())
+
     def forward(self, inputs: torch.Tensor) -> torch.Tensor:
-        out = self.net(inputs * self.input_gain)
-        if self.discrete:
-            if self.logit_bound is not None:
-                out = self.logit_bound * torch.tanh(out / self.logit_bound)
-            return torch.softmax(out, dim=-1)
-        return self.action_low + 0.5 * (torch.tanh(out) + 1.0) * (self.action_high - self.action_low)
+        """Inputs (N, n_inputs) -> probabilities or box actions (N, n_outputs)."""
+        return policy_forward(self.population(), (inputs * self.input_gain).unsqueeze(0), self.head)[0]
 
     def scaled_action(self, action: torch.Tensor) -> torch.Tensor:
         """A box action mapped to [-1, 1] (the model's action input)."""

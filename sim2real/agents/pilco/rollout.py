@@ -1,11 +1,17 @@
-"""Particle evaluation of a policy on the learned model (Deep PILCO), batched over particles x actions.
+"""Particle evaluation of a population of policies on the frozen learned model (Deep PILCO).
 
 Each of K particles keeps one dropout mask (one sampled network) for the whole rollout. At each step every
 particle branches over the actions (discrete, ``expectation``: exact expectation with weights pi(a | s)) or takes
 one relaxed action (``gumbel``, straight-through, with pre-drawn noise) or a box action; the weighted next states
 are moment-matched to one Gaussian (full covariance via Cholesky, or diagonal) and K new particles are drawn from it
 with pre-drawn standard-normal noise (common random numbers). The expected reward of a step is the weighted mean
-over particles (and actions) of ``reward_fn`` on the predicted next state; for the arena that is P(N_E = n).
+over particles (and actions) of the task's reward; with a termination function it is weighted by the probability
+that the episode is still running.
+
+Shapes: P policies (a CMA-ES population; 1 for gradient search) x K particles x B branches (the discrete actions
+with ``expectation``, else 1) x Dc continuous state dims. The noise and the model are shared by the whole
+population (common random numbers), so candidates are compared on the same draws. Everything here is branch-free
+tensor code (the Cholesky retry included), so :mod:`torch.compile` sees one graph per step.
 """
 
 from __future__ import annotations
@@ -16,11 +22,10 @@ from dataclasses import dataclass
 import torch
 from torch.nn import functional as F
 
-from sim2real.agents.pilco.model import DropoutDynamics
-from sim2real.agents.pilco.policy import Policy, StateScaler
-
-#: reward_fn(next_state (K, B, Dc) in state units, class_probs [(K, B, C_j)]) -> expected reward (K, B)
-RewardFn = Callable[[torch.Tensor, list[torch.Tensor]], torch.Tensor]
+from sim2real.agents.pilco.model import DropoutDynamics, FrozenDynamics
+from sim2real.agents.pilco.novelty import NoveltyPrior
+from sim2real.agents.pilco.policy import PolicyHead, fold_input, policy_forward
+from sim2real.envs.model_task import RewardFn, TerminationFn
 
 
 @dataclass
@@ -34,72 +39,75 @@ class CommonNoise:
     gumbel: torch.Tensor | None  # (H, K, A) Gumbel(0, 1) noise, relaxation = gumbel only
 
 
-@dataclass
+@dataclass(frozen=True)
 class RolloutSettings:
+    """The static part of a rollout (Python values: one compiled graph per distinct settings).
+
+    ``jitter_ladder``: the diagonal jitter of each Cholesky try, then the jitter of the diagonal fallback.
+    """
+
     horizon: int
     discount: float
     moment_matching: bool
     covariance: str  # full | diag
-    jitter: float
-    max_jitter_tries: int
+    jitter_ladder: tuple[float, ...]
     relaxation: str  # expectation | gumbel
     temperature: float
-    min_noise_std: float
     categorical_inputs: bool
 
 
-@dataclass
-class NoveltyPrior:
-    """GP-like epistemic correction of the categorical heads away from the data.
+def jitter_ladder(jitter: float, max_tries: int) -> tuple[float, ...]:
+    """Jitter of try 0 .. max_tries (each failure multiplies it by 10, from at least 1e-8), then the fallback's."""
+    ladder = [jitter]
+    for _ in range(max_tries + 1):
+        ladder.append(max(ladder[-1], 1e-8) * 10.0)
+    return tuple(ladder)
 
-    An MC-dropout network extrapolates its class probabilities confidently to states it has never seen (a GP
-    reverts to its prior there, which is what makes PILCO explore). With similarity
-    k(s) = max_i exp(-|s - s_i|^2 / (2 l^2)) of a scaled predicted state s to the visited scaled states s_i, the
-    class probabilities used by the reward are k p_model + (1 - k) q, with q the task's prior class distribution
-    (uniform unless given; an optimistic q, mass on the rewarding class, explores like R-max).
+
+@dataclass(frozen=True)
+class RolloutProblem:
+    """What one policy search evaluates: the frozen model, the task's functions, the policy's input map.
+
+    ``policy_centre`` / ``policy_gain``: the policy reads (x - centre) * gain of its raw input x (the continuous
+    state, then the class probabilities when ``categorical_inputs``); ``head`` turns its outputs into actions.
     """
 
-    visited: torch.Tensor  # (N, Dc) scaled visited states
-    lengthscale: float  # l, scaled state units
-    class_prior: list[torch.Tensor]  # q per categorical dim (C_j,)
-
-    def similarity(self, scaled: torch.Tensor) -> torch.Tensor:
-        """k (...,) in [0, 1] for scaled states (..., Dc)."""
-        flat = scaled.reshape(-1, scaled.shape[-1])
-        sq = torch.cdist(flat, self.visited).pow(2).min(-1).values
-        return torch.exp(-0.5 * sq / self.lengthscale**2).view(scaled.shape[:-1])
-
-    def blend(self, scaled: torch.Tensor, probs: list[torch.Tensor]) -> list[torch.Tensor]:
-        k = self.similarity(scaled).unsqueeze(-1)
-        return [k * p + (1.0 - k) * q for p, q in zip(probs, self.class_prior, strict=True)]
+    model: FrozenDynamics
+    reward: RewardFn
+    termination: TerminationFn | None
+    prior: NoveltyPrior | None
+    head: PolicyHead
+    policy_centre: torch.Tensor
+    policy_gain: torch.Tensor
+    settings: RolloutSettings
 
 
 @dataclass
-class RolloutStats:
-    """Counters of numerical trouble during one rollout."""
+class RolloutResult:
+    """J per policy (P,) and counters of numerical trouble (tensors, summed over steps and policies)."""
 
-    jitter_retries: int = 0
-    cholesky_failures: int = 0
+    objective: torch.Tensor
+    jitter_retries: torch.Tensor
+    cholesky_failures: torch.Tensor
 
 
 def draw_common_noise(
     starts: torch.Tensor,
     start_classes: torch.Tensor,
     model: DropoutDynamics,
-    n_particles: int,
     horizon: int,
     n_actions: int | None,
     generator: torch.Generator,
 ) -> CommonNoise:
-    """Draw K start particles from the observed start states and fresh masks and noise."""
-    pick = torch.randint(starts.shape[0], (n_particles,), generator=generator)
+    """Common random numbers for K start particles (K, Dc) / classes (K, n_categorical): masks and noise."""
+    n_particles = starts.shape[0]
     z = torch.randn((horizon, n_particles, starts.shape[1]), generator=generator)
     z = (z - z.mean(1, keepdim=True)) / z.std(1, keepdim=True).clamp(min=1e-6)
     gumbel = None
     if n_actions is not None:
         u = torch.rand((horizon, n_particles, n_actions), generator=generator).clamp(1e-10, 1 - 1e-10)
         gumbel = -torch.log(-torch.log(u))
-    return CommonNoise(starts[pick], start_classes[pick], model.draw_masks(n_particles, generator), z, gumbel)
+    return CommonNoise(starts, start_classes, model.draw_masks(n_particles, generator), z, gumbel)
 
 
 def one_hot_classes(classes: torch.Tensor, sizes: list[int]) -> list[torch.Tensor]:
@@ -116,93 +124,256 @@ def policy_inputs(scaled_state: torch.Tensor, class_probs: list[torch.Tensor]) -
     return torch.cat([scaled_state, *class_probs], dim=-1) if class_probs else scaled_state
 
 
+#: the largest state dimension whose Cholesky factor the compiled rollout writes out element by element
+UNROLLED_CHOLESKY_MAX_DIM = 8
+
+
+def unrolled_cholesky(a: torch.Tensor, floor: float | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """Cholesky factors (..., D, D) of matrices (..., D, D) written out as elementwise tensor code (small D),
+    and whether each matrix was positive definite (...,). Compiled, it fuses into one kernel and its backward
+    into another, where ``linalg.cholesky_ex`` and its backward are a dozen library calls per step.
+    ``floor``: clamp the pivots to it before the square root (for tries whose factor is thrown away)."""
+    d = a.shape[-1]
+    rows: list[list[torch.Tensor]] = [[] for _ in range(d)]
+    positive = torch.ones(a.shape[:-2], dtype=torch.bool)
+    for j in range(d):
+        pivot = a[..., j, j] - sum((rows[j][k] ** 2 for k in range(j)), torch.zeros(()))
+        positive = positive & (pivot > 0)
+        diag = torch.sqrt(pivot if floor is None else pivot.clamp(min=floor))
+        rows[j].append(diag)
+        for i in range(j + 1, d):
+            dot = sum((rows[i][k] * rows[j][k] for k in range(j)), torch.zeros(()))
+            rows[i].append((a[..., i, j] - dot) / diag)
+    zero = torch.zeros_like(a[..., 0, 0])
+    factor = torch.stack([torch.stack(row + [zero] * (d - len(row)), -1) for row in rows], -2)
+    return factor, positive
+
+
+def _cholesky(a: torch.Tensor, floor: float | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """(factor, positive definite): elementwise when compiling small matrices, else ``linalg.cholesky_ex``."""
+    if torch.compiler.is_compiling() and a.shape[-1] <= UNROLLED_CHOLESKY_MAX_DIM:
+        return unrolled_cholesky(a, floor)
+    factor, info = torch.linalg.cholesky_ex(a)
+    return factor, info == 0
+
+
+def cholesky_factor(cov: torch.Tensor, ladder: tuple[float, ...]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Lower Cholesky factors (P, D, D) of cov + jitter I with the first jitter of ``ladder`` that works, branch-free.
+
+    The tries run batched without gradients; the chosen matrix (or, where every try failed, the diagonal
+    diag(max(cov_ii, 0)) + last jitter) is factorised once more with gradients. Returns (factors, retries (P,),
+    failed (P,)): retries = failed tries before the one used, failed = no try worked (the diagonal was used).
+    """
+    tries = torch.tensor(ladder[:-1], dtype=cov.dtype)
+    eye = torch.eye(cov.shape[-1], dtype=cov.dtype)
+    with torch.no_grad():
+        ok = _cholesky(cov.detach().unsqueeze(1) + tries.view(1, -1, 1, 1) * eye, floor=1e-30)[1]  # (P, tries)
+        worked = ok.any(1)
+        first = torch.argmax(ok.to(torch.int8), 1)
+        retries = torch.where(worked, first, len(ladder) - 2)
+        chosen = tries[first].view(-1, 1, 1)
+    fallback = torch.diag_embed(torch.diagonal(cov, dim1=-2, dim2=-1).clamp(min=0.0) + ladder[-1])
+    matrix = torch.where(worked.view(-1, 1, 1), cov + chosen * eye, fallback)
+    return _cholesky(matrix)[0], retries, ~worked
+
+
 def _branch(
-    policy: Policy, scaled: torch.Tensor, probs_in: list[torch.Tensor], noise_t: torch.Tensor | None, cfg
-) -> tuple[torch.Tensor, torch.Tensor]:
-    """Per particle: action encodings (K, B, A_enc) and weights (K, B) summing to 1 over all K x B."""
-    k = scaled.shape[0]
-    out = policy(policy_inputs(scaled, probs_in))
-    if not policy.discrete:
-        return policy.scaled_action(out).unsqueeze(1), torch.full((k, 1), 1.0 / k)
-    n_actions = out.shape[-1]
+    problem: RolloutProblem, params: list[torch.Tensor], state: torch.Tensor, class_in: list[torch.Tensor], gumbel_t
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """(first-layer action term (P|1, K|1, B, h), action rows for the reward (P, K, B, A), weights (P, K, B)).
+
+    Weights sum to 1 over K x B per policy.
+    """
+    cfg, model = problem.settings, problem.model
+    inputs = torch.cat([state, *class_in], dim=-1) if class_in else state
+    out = policy_forward(params, inputs, problem.head)  # (P, K, A): probabilities or box actions
+    p, k, n = out.shape
+    if not problem.head.discrete:  # a box action, raw units (the model's encoding is folded into action_w)
+        return F.linear(out, model.action_w).unsqueeze(2), out.unsqueeze(2), torch.full((1, 1, 1), 1.0 / k)
     if cfg.relaxation == "expectation":
-        actions = torch.eye(n_actions).expand(k, n_actions, n_actions)
-        return actions, out / k
-    soft = torch.softmax((torch.log(out.clamp(min=1e-12)) + noise_t) / cfg.temperature, dim=-1)
-    hard = F.one_hot(soft.argmax(-1), n_actions).float()
-    return (hard + soft - soft.detach()).unsqueeze(1), torch.full((k, 1), 1.0 / k)
+        eye = torch.eye(n).expand(p, k, n, n)
+        return model.action_w.view(1, 1, n, -1), eye, out / k
+    soft = torch.softmax((torch.log(out.clamp(min=1e-12)) + gumbel_t) / cfg.temperature, dim=-1)
+    relaxed = F.one_hot(soft.argmax(-1), n).float() + soft - soft.detach()
+    return F.linear(relaxed, model.action_w.T).unsqueeze(2), relaxed.unsqueeze(2), torch.full((1, 1, 1), 1.0 / k)
 
 
-def _moment_match(
-    next_state: torch.Tensor, weights: torch.Tensor, noise_var: torch.Tensor, z: torch.Tensor, cfg, stats: RolloutStats
-) -> torch.Tensor:
-    """K new particles (K, Dc) from the Gaussian fitted to the weighted next states (K, B, Dc)."""
+def _masked_relu(x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """relu(x) * mask. Compiled, it is written x * where(x > 0, mask, 0) so that the backward keeps one float
+    multiplier: inductor's saved bool masks of relu made the compiled training step 2x slower (measured)."""
+    if torch.compiler.is_compiling():
+        return x * torch.where(x > 0, mask, 0.0)
+    return F.relu(x) * mask
+
+
+def _transition(
+    model: FrozenDynamics, state: torch.Tensor, class_in: list[torch.Tensor], action_term: torch.Tensor, masks
+) -> tuple[torch.Tensor, list[torch.Tensor]]:
+    """Next states (P, K, B, Dc) and class probabilities [(P, K, B, C_j)] of one sampled network per particle."""
+    first = F.linear(state, model.state_w, model.first_b)
+    if model.class_w is not None:
+        first = first + F.linear(torch.cat(class_in, -1), model.class_w)
+    h = _masked_relu(first.unsqueeze(2) + action_term, masks[0])
+    n_hidden = len(model.hidden)
+    for (weight, bias), mask in zip(model.hidden, masks[1 : 1 + n_hidden], strict=True):
+        h = _masked_relu(F.linear(h, weight, bias), mask)
+    next_state = state.unsqueeze(2) + F.linear(h, model.delta_w, model.delta_b)
+    if not model.classes:
+        return next_state, []
+    if model.class_from_transition:
+        features = h
+    else:
+        features = next_state
+        for (weight, bias), mask in zip(model.observe, masks[1 + n_hidden :], strict=True):
+            features = _masked_relu(F.linear(features, weight, bias), mask)
+    logits = F.linear(features, model.class_w_out, model.class_b)
+    return next_state, [torch.softmax(part, -1) for part in torch.split(logits, model.classes, dim=-1)]
+
+
+def _resample(
+    cfg: RolloutSettings, next_state: torch.Tensor, weights: torch.Tensor, noise_var: torch.Tensor, z: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """K new particles (P, K, Dc) from the weighted next states (P, K, B, Dc); (particles, retries, failures)."""
+    p, k, b, d = next_state.shape
+    zero = torch.zeros(p, dtype=torch.long)
     if not cfg.moment_matching:  # per-particle Gaussian of its own action mixture, diagonal
-        w = weights / weights.sum(1, keepdim=True)
-        mean = (w.unsqueeze(-1) * next_state).sum(1)
-        var = (w.unsqueeze(-1) * (next_state - mean.unsqueeze(1)) ** 2).sum(1) + noise_var
-        return mean + z * torch.sqrt(var + cfg.jitter)
-    w = weights.reshape(1, -1)  # (1, K B); plain matmuls, einsum's parsing is a measurable share of a rollout
-    flat = next_state.reshape(w.shape[1], -1)  # (K B, Dc)
-    mean = (w @ flat)[0]
+        if b == 1:
+            return next_state[:, :, 0] + z * torch.sqrt(noise_var + cfg.jitter_ladder[0]), zero, zero.bool()
+        w = weights / weights.sum(2, keepdim=True)
+        mean = (w.unsqueeze(-1) * next_state).sum(2)
+        var = (w.unsqueeze(-1) * (next_state - mean.unsqueeze(2)) ** 2).sum(2) + noise_var
+        return mean + z * torch.sqrt(var + cfg.jitter_ladder[0]), zero, zero.bool()
+    w = weights.expand(p, k, b).reshape(p, 1, k * b)
+    flat = next_state.reshape(p, k * b, d)
+    # compiled: the tiny products as elementwise sums (they fuse), eager: matmuls (fewer library calls)
+    elementwise = torch.compiler.is_compiling()
+    mean = (w.transpose(1, 2) * flat).sum(1, keepdim=True) if elementwise else w @ flat  # (P, 1, Dc)
     diff = flat - mean
     if cfg.covariance == "diag":
-        var = (w @ diff**2)[0] + noise_var
-        return mean + z * torch.sqrt(var + cfg.jitter)
-    cov = (diff.T * w) @ diff + torch.diag(noise_var)
-    eye = torch.eye(cov.shape[0])
-    jitter = cfg.jitter
-    for attempt in range(cfg.max_jitter_tries + 1):
-        chol, info = torch.linalg.cholesky_ex(cov + jitter * eye)
-        if int(info) == 0:
-            return mean + z @ chol.T
-        stats.jitter_retries += int(attempt < cfg.max_jitter_tries)
-        jitter = max(jitter, 1e-8) * 10.0
-    stats.cholesky_failures += 1  # fall back to the diagonal
-    var = torch.diagonal(cov).clamp(min=0.0) + jitter
-    return mean + z * torch.sqrt(var)
+        var = (w @ diff**2) + noise_var
+        return mean + z * torch.sqrt(var + cfg.jitter_ladder[0]), zero, zero.bool()
+    if elementwise:
+        weighted = diff * w.transpose(1, 2)
+        cov = (weighted.unsqueeze(-1) * diff.unsqueeze(-2)).sum(1) + torch.diag(noise_var)
+    else:
+        cov = (diff.transpose(1, 2) * w) @ diff + torch.diag(noise_var)
+    factor, retries, failed = cholesky_factor(cov, cfg.jitter_ladder)
+    if elementwise:
+        return mean + (z.view(1, k, 1, d) * factor.unsqueeze(1)).sum(-1), retries, failed
+    return mean + z @ factor.transpose(1, 2), retries, failed
+
+
+@dataclass
+class StepCarry:
+    """What one rollout step hands to the next: particles (P, K, Dc), class inputs [(P, K, C_j)] (only with
+    ``categorical_inputs``), survival (P, K, 1) (only with a termination), J so far and trouble counters (P,)."""
+
+    state: torch.Tensor
+    class_in: list[torch.Tensor]
+    alive: torch.Tensor | None
+    total: torch.Tensor
+    retries: torch.Tensor
+    failures: torch.Tensor
+
+
+def rollout_step(
+    problem: RolloutProblem,
+    params: list[torch.Tensor],
+    masks: list[torch.Tensor],
+    carry: StepCarry,
+    z_t: torch.Tensor,
+    gumbel_t: torch.Tensor | None,
+    discount_t: torch.Tensor,
+) -> StepCarry:
+    """One step for every policy and particle: act, predict, score, moment-match and resample.
+
+    ``params``: the folded policy population; ``masks``: [(1, K, 1, h)]; ``z_t``: (K, Dc) resampling noise;
+    ``discount_t``: the 0-d discount of this step (a tensor, so one compiled graph serves every step).
+    """
+    cfg, model = problem.settings, problem.model
+    state, class_in, alive = carry.state, carry.class_in, carry.alive
+    action_term, actions, weights = _branch(problem, params, state, class_in, gumbel_t)
+    next_state, probs = _transition(model, state, class_in, action_term, masks)
+    if problem.prior is not None:
+        probs = problem.prior.blend(next_state, probs)
+    now = state.unsqueeze(2).expand_as(next_state)
+    reward = problem.reward(now, actions, next_state, probs)
+    if problem.termination is not None and alive is not None:
+        p, k = state.shape[:2]
+        weights = weights * alive
+        total = carry.total + discount_t * (weights * reward).sum((1, 2))
+        weights = weights * (1.0 - problem.termination(now, actions, next_state, probs).clamp(0.0, 1.0))
+        alive = weights.sum(2, keepdim=True) * k  # per particle (no moment matching) ...
+        if cfg.moment_matching:  # ... or the survival of the whole matched Gaussian
+            alive = (alive.sum(1, keepdim=True) / k).expand(p, k, 1).contiguous()
+        weights = weights / weights.sum((1, 2), keepdim=True).clamp(min=1e-12)
+    else:
+        total = carry.total + discount_t * (weights * reward).sum((1, 2))
+    if cfg.categorical_inputs:
+        w_row = weights / weights.sum(2, keepdim=True).clamp(min=1e-12)
+        class_in = [(w_row.unsqueeze(-1) * q).sum(2) for q in probs]
+    state, tried, failed = _resample(cfg, next_state, weights, model.noise_var, z_t)
+    return StepCarry(state, class_in, alive, total, carry.retries + tried, carry.failures + failed)
+
+
+def rollout_segment(
+    problem: RolloutProblem,
+    params: list[torch.Tensor],
+    masks: list[torch.Tensor],
+    carry: StepCarry,
+    z: torch.Tensor,
+    gumbel: torch.Tensor | None,
+    discounts: torch.Tensor,
+) -> StepCarry:
+    """S consecutive steps (S = len(discounts)): ``z`` (S, K, Dc), ``gumbel`` (S, K, A) or None, ``discounts`` (S,).
+
+    The unit that :mod:`sim2real.agents.pilco.compiled` compiles: one graph per segment length, so a long
+    horizon is a few calls of one graph (its compile time does not grow with the horizon).
+    """
+    for t in range(discounts.shape[0]):
+        gumbel_t = gumbel[t] if gumbel is not None else None
+        carry = rollout_step(problem, params, masks, carry, z[t], gumbel_t, discounts[t])
+    return carry
+
+
+#: a segment function: :func:`rollout_segment` itself, or a compiled version of it
+SegmentFn = Callable[..., StepCarry]
+
+
+def segment_length(horizon: int, longest: int = 25) -> int:
+    """The largest divisor of ``horizon`` up to ``longest``: the steps of one compiled segment."""
+    return max(d for d in range(1, min(horizon, longest) + 1) if horizon % d == 0)
 
 
 def expected_return(
-    model: DropoutDynamics,
-    policy: Policy,
-    scaler: StateScaler,
-    reward_fn: RewardFn,
+    problem: RolloutProblem,
+    params: list[torch.Tensor],
     noise: CommonNoise,
-    cfg: RolloutSettings,
-    stats: RolloutStats | None = None,
-    prior: NoveltyPrior | None = None,
-) -> torch.Tensor:
-    """J: the discounted sum over the horizon of the expected per-step reward (a scalar, differentiable)."""
-    stats = stats if stats is not None else RolloutStats()
-    state = noise.start_states
-    sizes = model.classes
-    class_probs = one_hot_classes(noise.start_classes, sizes)
-    noise_var = model.noise_var(cfg.min_noise_std)
-    total = torch.zeros(())
-    branches = 1 if (cfg.relaxation == "gumbel" or not policy.discrete) else policy.net[-1].out_features
-    masks = [m.repeat_interleave(branches, 0) for m in noise.masks]
-    for t in range(cfg.horizon):
-        scaled = scaler(state)
-        probs_in = class_probs if cfg.categorical_inputs else []
-        gumbel_t = noise.gumbel[t] if noise.gumbel is not None else None
-        actions, weights = _branch(policy, scaled, probs_in, gumbel_t, cfg)
-        k, b = weights.shape
-        flat = model_inputs(
-            scaled.repeat_interleave(b, 0),
-            [p.repeat_interleave(b, 0) for p in probs_in],
-            actions.reshape(k * b, -1),
+    segment: SegmentFn = rollout_segment,
+    steps_per_segment: int | None = None,
+) -> RolloutResult:
+    """J per policy: the discounted sum over the horizon of the expected per-step reward, (P,), differentiable.
+
+    ``params``: the policy population (:func:`~sim2real.agents.pilco.policy.policy_forward`), P = its leading dim;
+    the horizon runs as segments of ``steps_per_segment`` steps (default: all in one).
+    """
+    cfg, model = problem.settings, problem.model
+    params = fold_input(params, problem.policy_centre, problem.policy_gain)
+    p, k = params[0].shape[0], noise.start_states.shape[0]
+    state = noise.start_states.unsqueeze(0).expand(p, *noise.start_states.shape).contiguous()
+    class_in = []
+    if cfg.categorical_inputs:
+        starts = one_hot_classes(noise.start_classes, model.classes)
+        class_in = [c.unsqueeze(0).expand(p, *c.shape).contiguous() for c in starts]
+    alive = torch.ones(p, k, 1) if problem.termination is not None else None
+    counters = [torch.zeros(p, dtype=torch.long) for _ in range(2)]  # distinct tensors: aliasing would recompile
+    carry = StepCarry(state, class_in, alive, torch.zeros(p), *counters)
+    masks = [m.view(1, k, 1, -1) for m in noise.masks]
+    discounts = cfg.discount ** torch.arange(cfg.horizon, dtype=torch.float32)
+    length = steps_per_segment or cfg.horizon
+    for t in range(0, cfg.horizon, length):
+        gumbel = noise.gumbel[t : t + length] if noise.gumbel is not None else None
+        carry = segment(
+            problem, params, masks, carry, noise.resample[t : t + length], gumbel, discounts[t : t + length]
         )
-        delta_n, logits = model(flat, masks)
-        next_state = state.unsqueeze(1) + (delta_n * model.delta_std + model.delta_mean).view(k, b, -1)
-        if logits is None:  # the categorical heads read the predicted next state
-            logits = model.observe(scaler(next_state).reshape(k * b, -1), masks)
-        next_probs = [torch.softmax(part, -1).view(k, b, -1) for part in model.split_logits(logits)]
-        if prior is not None:
-            next_probs = prior.blend(scaler(next_state), next_probs)
-        total = total + cfg.discount**t * (weights * reward_fn(next_state, next_probs)).sum()
-        if cfg.categorical_inputs:
-            w_row = weights / weights.sum(1, keepdim=True)
-            class_probs = [(w_row.unsqueeze(-1) * p).sum(1) for p in next_probs]
-        state = _moment_match(next_state, weights, noise_var, noise.resample[t], cfg, stats)
-    return total
+    return RolloutResult(carry.total, carry.retries.sum(), carry.failures.sum())

@@ -1,4 +1,4 @@
-"""What Deep PILCO needs to know about an environment: state dims, categorical dims, reward, horizon."""
+"""A task as Deep PILCO sees it: the env's spaces, the :class:`~sim2real.envs.model_task.ModelTask`, class priors."""
 
 from __future__ import annotations
 
@@ -6,53 +6,52 @@ from dataclasses import dataclass, field
 
 import gymnasium as gym
 import numpy as np
-import torch
 
-from sim2real.agents.pilco.rollout import RewardFn
+from sim2real.envs.model_task import ModelTask, StartSampler, arena_model_task
 
 
 @dataclass
 class PilcoTask:
-    """A Gymnasium task as Deep PILCO sees it.
+    """The spaces and the model task of one environment, with the index bookkeeping Deep PILCO needs.
 
     Attributes:
-        observation_space: a Box.
+        observation_space: a 1-D Box.
         action_space: Discrete or Box.
-        reward_fn: differentiable expected reward of a predicted next state, see
-            :data:`sim2real.agents.pilco.rollout.RewardFn` (continuous parts in observation units, categorical parts
-            as class probabilities, in the order of ``categorical``).
-        horizon: rollout length (steps per episode).
-        state_dims: observation indices that form the learned state (default: all).
-        categorical: observation index -> number of classes, for integer-valued dims (values 0 .. C-1) predicted
-            by a categorical head; every other state dim is continuous (its change is predicted, Gaussian).
-        start_observation: the nominal reset observation (only used to rebuild transitions from steps.csv).
+        model: the reward, termination, categorical dims, state dims, start distribution and episode length.
+        state_dims: observation indices of the learned state (default: ``model.state_dims``, else all).
         class_prior: per categorical dim, the class distribution assumed away from the data (default uniform),
-            see :class:`sim2real.agents.pilco.rollout.NoveltyPrior`.
+            see :class:`sim2real.agents.pilco.novelty.NoveltyPrior`.
         optimistic_prior: the class prior of the first learning episode (default: ``class_prior``); the agent
             moves it linearly to ``class_prior`` over ``novelty_decay_episodes`` learning episodes.
+        start_observation: the nominal reset observation (only used to rebuild transitions from steps.csv).
     """
 
     observation_space: gym.spaces.Box
     action_space: gym.spaces.Space
-    reward_fn: RewardFn
-    horizon: int
+    model: ModelTask
     state_dims: list[int] | None = None
-    categorical: dict[int, int] = field(default_factory=dict)
-    start_observation: np.ndarray | None = None
     class_prior: list[np.ndarray] | None = None
     optimistic_prior: list[np.ndarray] | None = None
+    start_observation: np.ndarray | None = None
+    categorical: dict[int, int] = field(init=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.observation_space, gym.spaces.Box) or len(self.observation_space.shape) != 1:
             raise ValueError(f"Deep PILCO needs a 1-D Box observation space, got {self.observation_space}")
         if not isinstance(self.action_space, gym.spaces.Discrete | gym.spaces.Box):
             raise ValueError(f"Deep PILCO needs a Discrete or Box action space, got {self.action_space}")
+        if isinstance(self.action_space, gym.spaces.Box) and not (
+            np.all(np.isfinite(self.action_space.low)) and np.all(np.isfinite(self.action_space.high))
+        ):
+            raise ValueError(f"Deep PILCO needs a bounded Box action space, got {self.action_space}")
         n_obs = self.observation_space.shape[0]
-        dims = list(range(n_obs)) if self.state_dims is None else [int(d) for d in self.state_dims]
+        self.categorical = {int(d): int(c) for d, c in self.model.categorical.items()}
+        chosen = self.state_dims if self.state_dims is not None else self.model.state_dims
+        dims = list(range(n_obs)) if chosen is None else [int(d) for d in chosen]
         bad = [d for d in [*dims, *self.categorical] if not 0 <= d < n_obs]
         if bad or any(d not in dims for d in self.categorical):
             raise ValueError(f"state dims {dims} / categorical {self.categorical} outside the {n_obs} observation dims")
-        self.state_dims = dims
+        self.state_dims = sorted(dims)
         if not self.continuous_dims:
             raise ValueError("Deep PILCO needs at least one continuous state dimension")
         if self.class_prior is None:
@@ -80,6 +79,26 @@ class PilcoTask:
     def discrete(self) -> bool:
         return isinstance(self.action_space, gym.spaces.Discrete)
 
+    @property
+    def episode_length(self) -> int:
+        return self.model.episode_length
+
+    def start_sampler(self, choice: str | None) -> StartSampler | None:
+        """The task's own start sampler when the start distribution is ``task`` (``choice`` None = the task's)."""
+        start = self.model.start
+        if choice in (None, "task") and callable(start):
+            return start
+        if choice == "task":
+            raise ValueError(f"algo.start_distribution = task, but the task {self.model.name!r} supplies no sampler")
+        return None
+
+    def start_kind(self, choice: str | None) -> str:
+        """``observed``, ``gaussian`` or ``task``: ``choice`` (algo.start_distribution) or the task's own."""
+        if choice is not None:
+            self.start_sampler(choice)  # raises when the task has no sampler
+            return choice
+        return "task" if callable(self.model.start) else str(self.model.start)
+
     def split(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Observations (..., D) -> continuous part (..., Dc) float32 and classes (..., n_categorical) int64."""
         obs = np.asarray(obs, dtype=np.float32)
@@ -87,50 +106,56 @@ class PilcoTask:
         classes = np.rint(obs[..., self.categorical_dims]).astype(np.int64)
         return cont, np.clip(classes, 0, np.array(self.classes, dtype=np.int64) - 1)
 
+    def scale_bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(low, high) of the continuous dims for the state scaler: the task's, else finite space bounds, else None."""
+        if self.model.state_scale is not None:
+            low, high = (np.asarray(v, dtype=np.float32) for v in self.model.state_scale)
+            if low.shape != (len(self.continuous_dims),) or high.shape != low.shape or not np.all(high > low):
+                raise ValueError(f"ModelTask.state_scale {self.model.state_scale} must be (low, high) with Dc each")
+            return low, high
+        space = self.observation_space
+        low, high = space.low[self.continuous_dims], space.high[self.continuous_dims]
+        return (low, high) if np.all(np.isfinite(low)) and np.all(np.isfinite(high)) else None
+
+
+def task_for_env(env: gym.Env, model: ModelTask, state_dims: list[int] | None = None) -> PilcoTask:
+    """Deep PILCO's view of ``env`` with the model task ``model`` (``state_dims``: algo.observation_dims)."""
+    base = env.unwrapped
+    return PilcoTask(base.observation_space, base.action_space, model, state_dims)
+
 
 def arena_task(
     env: gym.Env, state_dims: list[int] | None = None, optimism: float = 0.0, start_optimism: float | None = None
 ) -> PilcoTask:
-    """The task of :class:`sim2real.envs.arena_env.ArenaEnv`: reward = P(N_E = target) of the next state.
+    """The task of :class:`sim2real.envs.arena_env.ArenaEnv` (:func:`~sim2real.envs.model_task.arena_model_task`).
 
     ``optimism`` in [0, 1] moves the N_E prior away from the data from uniform towards N_E = target;
     ``start_optimism`` (default ``optimism``) is the same for the first learning episode.
-
-    Default state: estimated x, y (continuous) and N_E (categorical, 0 .. detection_slots); the enemy slots are
-    left out (the enemies never move, so they are a function of the position).
     """
     base = env.unwrapped
-    n_obs = base.observation_space.shape[0]
-    count_dim = n_obs - 1
-    dims = [0, 1, count_dim] if state_dims is None else list(state_dims)
-    categorical = {count_dim: int(base.slots) + 1} if count_dim in dims else {}
-    target = int(base.target)
-    if not categorical:
+    model = arena_model_task(env)
+    count_dim = base.observation_space.shape[0] - 1
+    dims = list(model.state_dims or []) if state_dims is None else list(state_dims)
+    if count_dim not in dims:
         raise ValueError(f"algo.observation_dims = {dims} must include N_E (index {count_dim}), the reward's input")
-
-    def reward_fn(next_state: torch.Tensor, class_probs: list[torch.Tensor]) -> torch.Tensor:
-        return class_probs[0][..., target]
-
-    start = np.full(n_obs, -1.0, dtype=np.float32)
-    start[:2] = base.world.case.start
-    start[count_dim] = 0.0  # N_E at the reset is not in steps.csv; the paper's start zones see no enemy
-    n_classes = categorical[count_dim]
+    target, n_classes = int(base.target), model.categorical[count_dim]
 
     def prior(weight: float) -> np.ndarray:
         q = np.full(n_classes, (1.0 - weight) / n_classes)
         q[target] += weight
         return q
 
+    start = np.full(base.observation_space.shape[0], -1.0, dtype=np.float32)
+    start[:2] = base.world.case.start
+    start[count_dim] = 0.0  # N_E at the reset is not in steps.csv; the paper's start zones see no enemy
     return PilcoTask(
         base.observation_space,
         base.action_space,
-        reward_fn,
-        int(base.episode_length),
+        model,
         dims,
-        categorical,
-        start,
         [prior(optimism)],
         [prior(optimism if start_optimism is None else start_optimism)],
+        start,
     )
 
 

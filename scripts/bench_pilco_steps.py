@@ -1,0 +1,196 @@
+"""Time Deep PILCO's inner steps at given sizes: one model-training step, one policy step, one CMA-ES generation.
+
+Usage::
+
+    taskset -c 0 .venv/bin/python scripts/bench_pilco_steps.py                 # the peer's sizes (below)
+    taskset -c 0 .venv/bin/python scripts/bench_pilco_steps.py --compile false --particles 20 --horizon 10
+    .venv/bin/python scripts/bench_pilco_steps.py --workers 2 --popsize 32     # CMA-ES on two threads
+
+Defaults are the sizes of a public PyTorch Deep PILCO at its defaults (BrunoKM/deep-pilco-torch): 4 continuous
+state dims, 1 box action, MC-dropout MLP 2 x 200 with dropout 0.05, model batch 100, K = 10 particles, horizon 24.
+The synthetic task (a random stable linear system, a saturating reward) only sets the sizes; the data are random.
+
+- model step: one Adam step of the dynamics model on a minibatch (forward, backward, update);
+- policy step: one rollout of the policy through the frozen model, its backward pass, clipping and an Adam step;
+- CMA-ES generation: ask, one batched rollout of the whole population (no gradients), tell.
+
+Every variant (eager, compiled) is measured in the same process, interleaved in blocks, after a warm-up (the
+compile happens there and is reported as ``compile_s``). Per-step medians over the blocks, CPU (thread time) and
+wall, in milliseconds. The last stdout line is one JSON object; its top-level ``model_step_ms``,
+``policy_step_ms`` and ``cmaes_generation_ms`` are CPU medians of the fastest compile setting measured.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+
+def build_agent(args: argparse.Namespace):
+    """A Deep PILCO agent on a synthetic task of the given sizes, with 3 episodes of random data."""
+    from sim2real.agents.pilco.agent import PilcoAgent
+    from sim2real.agents.pilco.params import PilcoParams
+    from sim2real.agents.pilco.task import PilcoTask
+    from sim2real.envs.model_task import ModelTask
+
+    dims = args.state_dims
+    obs_space = gym.spaces.Box(-np.inf, np.inf, (dims,), np.float32)
+    if args.discrete:
+        act_space: gym.spaces.Space = gym.spaces.Discrete(args.discrete)
+    else:
+        act_space = gym.spaces.Box(-1.0, 1.0, (args.action_dims,), np.float32)
+
+    def reward(state, action, next_state, class_probs):
+        return torch.exp(-0.5 * (next_state**2).sum(-1))
+
+    task = PilcoTask(obs_space, act_space, ModelTask(reward=reward, episode_length=args.horizon + 1, name="synthetic"))
+    params = PilcoParams(
+        hidden=args.hidden,
+        dropout=args.dropout,
+        model_batch=args.batch,
+        particles=args.particles,
+        horizon=args.horizon,
+        policy_hidden=args.policy_hidden,
+        random_episodes=1,
+        compile="false",
+        workers=args.workers,
+    )
+    agent = PilcoAgent(params=params, task=task, seed=0)
+    rng = np.random.default_rng(0)
+    a_matrix = np.eye(dims) + 0.05 * rng.normal(size=(dims, dims))
+    for _ in range(3):
+        obs = rng.normal(size=dims).astype(np.float32)
+        for _ in range(args.horizon + 1):
+            action = agent.task.action_space.sample() if args.discrete else rng.uniform(-1, 1, args.action_dims)
+            nxt = (a_matrix @ obs + 0.1 * np.resize(action, dims) + 0.01 * rng.normal(size=dims)).astype(np.float32)
+            agent.observe(obs, action, 0.0, nxt, False, False)
+            obs = nxt
+        agent.episodes.append(agent._episode_arrays(agent.current))
+        agent.current = []
+    return agent
+
+
+def per_step(fn: Callable[[], Any], steps: int) -> tuple[float, float]:
+    """(CPU ms, wall ms) per call of ``fn`` over ``steps`` calls."""
+    cpu, wall = time.thread_time(), time.perf_counter()
+    for _ in range(steps):
+        fn()
+    return (time.thread_time() - cpu) / steps * 1e3, (time.perf_counter() - wall) / steps * 1e3
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--state-dims", type=int, default=4)
+    parser.add_argument("--action-dims", type=int, default=1, help="box action dims")
+    parser.add_argument("--discrete", type=int, default=0, help="n discrete actions instead of a box (0: box)")
+    parser.add_argument("--hidden", type=lambda s: [int(v) for v in s.split(",")], default=[200, 200])
+    parser.add_argument("--policy-hidden", type=lambda s: [int(v) for v in s.split(",")], default=[64, 64])
+    parser.add_argument("--dropout", type=float, default=0.05)
+    parser.add_argument("--batch", type=int, default=100, help="model minibatch")
+    parser.add_argument("--particles", type=int, default=10)
+    parser.add_argument("--horizon", type=int, default=24)
+    parser.add_argument("--popsize", type=int, default=None, help="CMA-ES population (default pycma's 4 + 3 ln n)")
+    parser.add_argument("--workers", type=int, default=1, help="torch threads during the steps")
+    parser.add_argument("--compile", default="both", choices=["both", "true", "false"])
+    parser.add_argument("--steps", type=int, default=30, help="steps per timed block")
+    parser.add_argument("--blocks", type=int, default=7, help="interleaved blocks per variant")
+    args = parser.parse_args(argv)
+
+    import cma
+
+    from sim2real.agents.pilco.compiled import RolloutRunner, compiler_available
+    from sim2real.agents.pilco.model import model_step
+    from sim2real.agents.pilco.search import cmaes_options, default_popsize, gradient_step, score_candidates
+
+    torch.set_num_threads(args.workers)
+    torch.set_flush_denormal(True)
+    agent = build_agent(args)
+    data = agent._training_batch()
+    problem = agent.rollout_problem()
+    noise = agent.draw_noise()
+    n_params = agent.policy.n_parameters
+    popsize = args.popsize or default_popsize(n_params)
+    modes = {"both": ["false", "true"], "true": ["true"], "false": ["false"]}[args.compile]
+    if "true" in modes and not compiler_available():
+        modes.remove("true")
+    runners = {
+        mode: RolloutRunner(mode=mode, cache_dir="outputs/torch_compile_cache", steps_per_episode=0) for mode in modes
+    }
+    es = cma.CMAEvolutionStrategy(agent.policy.flat().double().numpy(), 0.5, cmaes_options(
+        popsize=popsize, bound=5.0, n_parameters=n_params, rng=np.random.default_rng(0)
+    ))  # fmt: skip
+
+    def model() -> None:
+        model_step(agent.model, agent.model_opt, data, args.batch, agent.params.min_noise_std, agent.generator)
+
+    def policy(runner: RolloutRunner) -> Callable[[], Any]:
+        evaluate = runner.evaluator(problem)
+        return lambda: gradient_step(
+            policy=agent.policy, optimiser=agent.policy_opt, evaluate=evaluate, noise=noise, grad_clip=1.0
+        )
+
+    def generation(runner: RolloutRunner) -> Callable[[], Any]:
+        evaluate = runner.evaluator(problem)
+
+        def run() -> None:
+            candidates = np.asarray(es.ask())
+            objective, _ = score_candidates(policy=agent.policy, evaluate=evaluate, vectors=candidates, noise=noise)
+            es.tell(list(candidates), list(-objective))
+
+        return run
+
+    variants: dict[str, Callable[[], Any]] = {"model": model}
+    for mode, runner in runners.items():
+        variants[f"policy_{mode}"] = policy(runner)
+        variants[f"cmaes_{mode}"] = generation(runner)
+    compile_s = {}
+    for name, fn in variants.items():  # warm-up: compiles happen here
+        start = time.perf_counter()
+        fn()
+        compile_s[name] = round(time.perf_counter() - start, 2)
+        per_step(fn, 3)
+    times: dict[str, list[tuple[float, float]]] = {name: [] for name in variants}
+    for _ in range(args.blocks):
+        for name, fn in variants.items():
+            times[name].append(per_step(fn, args.steps))
+    medians = {
+        name: {"cpu_ms": round(statistics.median(t[0] for t in ts), 3), "wall_ms": round(statistics.median(t[1] for t in ts), 3)}
+        for name, ts in times.items()
+    }  # fmt: skip
+    best = "true" if "true" in modes else "false"
+    result = {
+        "model_step_ms": medians["model"]["cpu_ms"],
+        "policy_step_ms": medians[f"policy_{best}"]["cpu_ms"],
+        "cmaes_generation_ms": medians[f"cmaes_{best}"]["cpu_ms"],
+        "compiled": best == "true",
+        "sizes": {
+            "state_dims": args.state_dims,
+            "actions": f"Discrete({args.discrete})" if args.discrete else f"Box({args.action_dims})",
+            "hidden": args.hidden,
+            "policy_hidden": args.policy_hidden,
+            "policy_parameters": n_params,
+            "dropout": args.dropout,
+            "batch": args.batch,
+            "particles": args.particles,
+            "horizon": args.horizon,
+            "popsize": popsize,
+            "workers": args.workers,
+        },
+        "medians": medians,
+        "first_call_s": compile_s,
+        "steps_per_block": args.steps,
+        "blocks": args.blocks,
+    }
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,106 @@
+"""What a model-based learner needs to know about a task besides its Gymnasium spaces: a differentiable reward.
+
+A :class:`ModelTask` describes one environment for learners that plan on a learned model (Deep PILCO, ``algo=pilco``);
+it does not depend on any learner. The observation vector is split into *state dims* (those the model learns), of
+which some are *categorical* (an integer class 0 .. C-1 stored as a float, e.g. a count of visible enemies) and the
+rest *continuous*. Every function below receives tensors in observation units:
+
+- ``state``, ``next_state``: ``(..., Dc)``, the continuous state dims in increasing observation-index order
+  (with no categorical dims and ``state_dims`` None that is the whole observation);
+- ``action``: ``(..., Da)`` in the env's units for a ``Box`` action space (already inside its bounds), or
+  ``(..., n)`` action probabilities / one-hot rows for ``Discrete(n)``;
+- ``class_probs``: one tensor ``(..., C_j)`` per categorical dim (the same order), the probabilities of the
+  *next* state's classes;
+
+where ``...`` are batch dims the learner chooses (e.g. population x particles x branches). They return ``(...)``.
+Write them with differentiable torch operations: the learner back-propagates through them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import torch
+
+#: reward(state, action, next_state, class_probs) -> expected reward of the transition (...)
+RewardFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor, list[torch.Tensor]], torch.Tensor]
+#: termination(state, action, next_state, class_probs) -> probability in [0, 1] that the transition ends the
+#: episode (...); a smooth (sigmoid) edge gives the learner a gradient, a hard 0/1 indicator stops reward only
+TerminationFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor, list[torch.Tensor]], torch.Tensor]
+#: sample_start(n, generator) -> n reset observations (n, D_obs) float32: the env's start-state distribution
+StartSampler = Callable[[int, torch.Generator], torch.Tensor]
+#: where planned rollouts start: the reset observations seen so far, a Gaussian fitted to them, or a sampler
+StartChoice = Literal["observed", "gaussian"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class ModelTask:
+    """A task as a model-based learner sees it (the env supplies the spaces).
+
+    Attributes:
+        reward: the differentiable reward of one transition, :data:`RewardFn`; its sum over an episode should be
+            the env's return (or a smooth stand-in for it, e.g. a saturating cost instead of an indicator).
+        episode_length: steps per episode (the env's time limit), the longest useful planning horizon.
+        termination: optional :data:`TerminationFn`; in a planned rollout, reward stops accumulating with the
+            probability that the episode has ended. None: episodes only end by the time limit.
+        categorical: observation index -> number of classes, for integer-valued dims (values 0 .. C-1), predicted
+            as class probabilities; every other state dim is continuous.
+        state_dims: observation indices the learner models (default: all); the others are ignored.
+        start: where planned rollouts start: ``"observed"`` (resample the reset observations seen so far),
+            ``"gaussian"`` (a Gaussian fitted to them: continuous dims; categorical dims resampled) or a
+            :data:`StartSampler` (the env's own start distribution, e.g. Pendulum's uniform angle).
+        state_scale: optional (low, high) of the continuous state dims (observation units, Dc each) that learners
+            scale to [-1, 1]; None: the observation space's bounds where finite, else the data's mean and
+            standard deviation at the first model fit.
+        name: a label for logs.
+    """
+
+    reward: RewardFn
+    episode_length: int
+    termination: TerminationFn | None = None
+    categorical: Mapping[int, int] = field(default_factory=dict)
+    state_dims: tuple[int, ...] | None = None
+    start: StartChoice | StartSampler = "observed"
+    state_scale: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+    name: str = "task"
+
+    def __post_init__(self) -> None:
+        if not callable(self.reward):
+            raise TypeError(f"ModelTask {self.name}: reward must be callable, got {self.reward!r}")
+        if self.termination is not None and not callable(self.termination):
+            raise TypeError(f"ModelTask {self.name}: termination must be callable or None")
+        if not (isinstance(self.episode_length, int) and self.episode_length >= 1):
+            raise ValueError(f"ModelTask {self.name}: episode_length = {self.episode_length!r} must be an int >= 1")
+        if not (callable(self.start) or self.start in ("observed", "gaussian")):
+            raise ValueError(f"ModelTask {self.name}: start = {self.start!r} must be observed, gaussian or a sampler")
+        bad = {d: c for d, c in self.categorical.items() if not (int(c) >= 2)}
+        if bad:
+            raise ValueError(f"ModelTask {self.name}: categorical dims need at least 2 classes, got {bad}")
+
+
+def arena_model_task(env: Any) -> ModelTask:
+    """The arena's task (:class:`sim2real.envs.arena_env.ArenaEnv`): reward = P(N_E = target) of the next state.
+
+    The learned state is the estimated x, y (continuous, metres) and N_E (categorical, 0 .. detection slots); the
+    enemy slots are left out (the enemies never move, so they are a function of the position). Rollouts start
+    from the observed resets (the arena always starts in the case's start cell).
+    """
+    base = env.unwrapped
+    count_dim = base.observation_space.shape[0] - 1
+    target = int(base.target)
+
+    def reward(
+        state: torch.Tensor, action: torch.Tensor, next_state: torch.Tensor, class_probs: list[torch.Tensor]
+    ) -> torch.Tensor:
+        return class_probs[0][..., target]
+
+    return ModelTask(
+        reward=reward,
+        episode_length=int(base.episode_length),
+        categorical={count_dim: int(base.slots) + 1},
+        state_dims=(0, 1, count_dim),
+        start="observed",
+        name="arena",
+    )
