@@ -5,11 +5,15 @@ Usage::
     .venv/bin/python scripts/bench_pilco.py --backend sim --seeds 7 --episodes 20 --jobs 2
     .venv/bin/python scripts/bench_pilco.py --runner ...     # through sim2real-train (the real runner)
     .venv/bin/python scripts/bench_pilco.py --set policy_iterations=60 --set particles=10
+    .venv/bin/python scripts/bench_pilco.py --set optimizer=cmaes --set workers=2
 
 Per run: ``episodes_to_optimal`` = the 1-based training episode whose reward first reaches the oracle's optimum
 (null if none); ``final_test_reward`` = mean reward of ``--tests`` greedy test episodes after training. Compute per
-episode = wall seconds inside ``act`` + ``end_episode`` of a learning episode (the runner's ``compute_s``).
-The last line of stdout is one JSON object.
+episode = wall seconds inside ``act`` + ``end_episode`` of a learning episode (the runner's ``compute_s``); CPU per
+episode = CPU seconds of the process in ``end_episode`` (own loop only; every thread of the process counts, so
+``workers=2`` shows its real cost). Per case and over all runs. A compile (``algo.compile``) happens in the first
+learning episode of a process and shows in ``compile_s``, not in the medians. The last stdout line is one JSON
+object.
 """
 
 from __future__ import annotations
@@ -48,11 +52,12 @@ def run_own_loop(case: str, backend: str, seed: int, episodes: int, tests: int, 
     from sim2real.envs.arena_env import ArenaEnv
 
     torch.set_num_threads(1)
+    torch.set_flush_denormal(True)  # as sim2real-train does (torch_flush_denormal)
     torch.manual_seed(seed)
     env = ArenaEnv(case=case, backend=backend)
     optimal = env.oracle.reward
     agent = make_agent(PilcoParams(**overrides), env, seed)
-    rewards, compute, nan_seen = [], [], False
+    rewards, compute, nan_seen, compile_s = [], [], False, 0.0
     env.reset(seed=seed)
 
     cpu = []
@@ -80,12 +85,14 @@ def run_own_loop(case: str, backend: str, seed: int, episodes: int, tests: int, 
         spent += time.perf_counter() - start
         cpu_spent = time.process_time() - cpu_start
         nan_seen |= any(isinstance(v, float) and math.isnan(v) for k, v in info.items() if k.startswith("model_"))
+        compile_s += float(info.get("compile_s", 0.0))
         rewards.append(reward)
         if info.get("learned"):
             compute.append(spent)
             cpu.append(cpu_spent)
     test = [episode(False)[0] for _ in range(tests)]
-    return {**run_result(case, seed, optimal, rewards, test, compute), "cpu_s": cpu, "nan": nan_seen}
+    record = run_result(case, seed, optimal, rewards, test, compute)
+    return {**record, "cpu_s": cpu, "nan": nan_seen, "compile_s": round(compile_s, 2)}
 
 
 def run_result(
@@ -146,8 +153,9 @@ def summarise(results: list[dict[str, Any]], cases: list[str]) -> dict[str, Any]
         firsts = [r["episodes_to_optimal"] if r["episodes_to_optimal"] is not None else math.inf for r in runs]
         median = statistics.median(firsts) if firsts else math.inf
         compute = [c for r in runs for c in r["compute_s"]]
+        cpu = [c for r in runs for c in r.get("cpu_s", [])]
         all_compute += compute
-        all_cpu += [c for r in runs for c in r.get("cpu_s", [])]
+        all_cpu += cpu
         summary[case] = {
             "seeds": len([r for r in results if r["case"] == case]),
             "episodes_to_optimal_median": None if math.isinf(median) else median,
@@ -155,6 +163,8 @@ def summarise(results: list[dict[str, Any]], cases: list[str]) -> dict[str, Any]
             "seeds_reaching_90pct": sum(r["final_test_reward"] >= 0.9 * r["optimal"] for r in runs),
             "final_test_reward": [r["final_test_reward"] for r in runs],
             "compute_s_per_episode_median": statistics.median(compute) if compute else None,
+            "cpu_s_per_episode_median": statistics.median(cpu) if cpu else None,
+            "compile_s": [r.get("compile_s") for r in runs],
         }
     summary["compute_s_per_episode_median"] = statistics.median(all_compute) if all_compute else None
     summary["cpu_s_per_episode_median"] = statistics.median(all_cpu) if all_cpu else None  # end_episode only

@@ -86,6 +86,10 @@ def per_step(fn: Callable[[], Any], steps: int) -> tuple[float, float]:
     return (time.thread_time() - cpu) / steps * 1e3, (time.perf_counter() - wall) / steps * 1e3
 
 
+def median_ms(times: list[tuple[float, float]], which: int) -> float:
+    return round(statistics.median(t[which] for t in times), 3)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--state-dims", type=int, default=4)
@@ -161,10 +165,7 @@ def main(argv: list[str] | None = None) -> None:
     for _ in range(args.blocks):
         for name, fn in variants.items():
             times[name].append(per_step(fn, args.steps))
-    medians = {
-        name: {"cpu_ms": round(statistics.median(t[0] for t in ts), 3), "wall_ms": round(statistics.median(t[1] for t in ts), 3)}
-        for name, ts in times.items()
-    }  # fmt: skip
+    medians = {name: {"cpu_ms": median_ms(ts, 0), "wall_ms": median_ms(ts, 1)} for name, ts in times.items()}
     best = "true" if "true" in modes else "false"
     result = {
         "model_step_ms": medians["model"]["cpu_ms"],

@@ -30,15 +30,20 @@ def test_three_episode_smoke_run(train_cli, tmp_path, case):
     assert (run_dir / "checkpoint.pt").is_file()
 
 
-def _start(run_dir, cwd) -> subprocess.Popen:
-    args = ["algo=pilco", "case=1v1", "backend=twin", "seed=3", "train.episodes=6", "eval.episodes=2", *FAST]
+#: CMA-ES instead of Adam: its generations draw from the agent's own generators, so a resumed run is exact too
+CMAES = ["algo.optimizer=cmaes", "algo.cmaes_generations=4", "algo.cmaes_popsize=6"]
+
+
+def _start(run_dir, cwd, extra: list[str]) -> subprocess.Popen:
+    args = ["algo=pilco", "case=1v1", "backend=twin", "seed=3", "train.episodes=6", "eval.episodes=2", *FAST, *extra]
     return start_train(args, run_dir, cwd)
 
 
-def test_killed_run_resumes_to_the_uninterrupted_rows(train_cli, tmp_path):
+@pytest.mark.parametrize("extra", [[], CMAES], ids=["adam", "cmaes"])
+def test_killed_run_resumes_to_the_uninterrupted_rows(train_cli, tmp_path, extra):
     reference_dir, run_dir = tmp_path / "reference", tmp_path / "run"
-    reference = _start(reference_dir, tmp_path)
-    process = _start(run_dir, tmp_path)
+    reference = _start(reference_dir, tmp_path, extra)
+    process = _start(run_dir, tmp_path, extra)
     wait_for_rows(run_dir / "steps.csv", 1 + 3 * 10 + 2, process)  # 3 episodes (one learned) and 2 steps
     process.send_signal(signal.SIGKILL)
     process.communicate(timeout=30)

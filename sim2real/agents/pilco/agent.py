@@ -152,6 +152,10 @@ class PilcoAgent:
         return info
 
     def state_dict(self) -> dict[str, Any]:
+        """A snapshot (copies, not references to the live tensors) of everything needed to continue exactly."""
+        return copy.deepcopy(self._state())
+
+    def _state(self) -> dict[str, Any]:
         return {
             "format": STATE_FORMAT,
             "params": dataclasses.asdict(self.params),
@@ -160,7 +164,7 @@ class PilcoAgent:
             "scaler": self.scaler.state_dict(),
             "model_opt": self.model_opt.state_dict(),
             "policy_opt": self.policy_opt.state_dict(),
-            "episodes": [{k: v.copy() for k, v in ep.items()} for ep in self.episodes],
+            "episodes": self.episodes,
             "current": list(self.current),
             "learn_steps": self.learn_steps,
             "torch_rng": self.generator.get_state(),

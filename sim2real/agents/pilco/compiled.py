@@ -55,9 +55,10 @@ class RolloutRunner:
     ``new_graphs`` counts the gradient modes compiled (or loaded from the cache) so far.
     """
 
-    def __init__(self, *, mode: str, cache_dir: str, steps_per_episode: int) -> None:
+    def __init__(self, *, mode: str, cache_dir: str, steps_per_episode: int, backend: str = "inductor") -> None:
         self.mode = mode
         self.cache_dir = cache_dir
+        self.backend = backend  # "aot_eager" traces the same graphs without generating code (tests)
         self.enabled = should_compile(mode, steps_per_episode)
         self.new_graphs = 0
         self._segment = None
@@ -96,6 +97,8 @@ class RolloutRunner:
                 path.mkdir(parents=True, exist_ok=True)
                 os.environ["TORCHINDUCTOR_CACHE_DIR"] = str(path)
             # a C++ wrapper around the kernels: the Python one cost ~1 us per op (measured: 5.1 -> 4.2 ms per step)
-            options = {"cpp_wrapper": True}
-            self._segment = torch.compile(rollout_segment, fullgraph=True, dynamic=False, options=options)
+            options = {"cpp_wrapper": True} if self.backend == "inductor" else None
+            self._segment = torch.compile(
+                rollout_segment, fullgraph=True, dynamic=False, backend=self.backend, options=options
+            )
         return self._segment

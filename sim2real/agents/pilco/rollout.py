@@ -239,7 +239,7 @@ def _resample(
     if not cfg.moment_matching:  # per-particle Gaussian of its own action mixture, diagonal
         if b == 1:
             return next_state[:, :, 0] + z * torch.sqrt(noise_var + cfg.jitter_ladder[0]), zero, zero.bool()
-        w = weights / weights.sum(2, keepdim=True)
+        w = weights / weights.sum(2, keepdim=True).clamp(min=1e-12)  # a terminated particle has weight 0
         mean = (w.unsqueeze(-1) * next_state).sum(2)
         var = (w.unsqueeze(-1) * (next_state - mean.unsqueeze(2)) ** 2).sum(2) + noise_var
         return mean + z * torch.sqrt(var + cfg.jitter_ladder[0]), zero, zero.bool()

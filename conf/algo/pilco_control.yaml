@@ -1,0 +1,21 @@
+# Deep PILCO for continuous control with a box action from a wide start distribution (Pendulum swing-up from
+# any angle): smooth dynamics, a dense reward, the task's own start sampler. The rest are algo=pilco's values.
+defaults:
+  - pilco
+  - _self_
+
+name: pilco
+train_episodes: 20
+random_episodes: 1
+dropout: 0.05
+model_iterations: 500         # 200 transitions per episode: more fit steps than the arena's 10
+policy_lr: 1.0e-2
+policy_iterations: 200
+policy_reset: false           # warm-start the policy: a smooth controller improves episode by episode
+policy_input_gain: 1.0        # the scaled state is already about [-1, 1]
+logit_bound: null
+particles: 30
+horizon: 60                   # 3 s of 0.05 s steps: long enough to swing up, well under the 200-step episode
+moment_matching: false        # particles spread over every start angle: no single Gaussian fits them
+crn_steps: 50
+novelty_lengthscale: 0.0      # a dense reward on continuous states needs no novelty prior

@@ -1,0 +1,336 @@
+"""Deep PILCO's general task API on small synthetic tasks: reward with action, termination, start distributions,
+one horizon, the fixed-size visited store, CMA-ES, state copies, no process-wide side effects, classic control."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from sim2real.agents.pilco.agent import PilcoAgent, make_agent
+from sim2real.agents.pilco.model import DropoutDynamics, freeze_dynamics
+from sim2real.agents.pilco.novelty import FAR, novelty_prior
+from sim2real.agents.pilco.params import PilcoParams
+from sim2real.agents.pilco.policy import Policy
+from sim2real.agents.pilco.rollout import (
+    CommonNoise,
+    RolloutProblem,
+    RolloutSettings,
+    expected_return,
+    jitter_ladder,
+)
+from sim2real.agents.pilco.search import CmaesSettings, cmaes_search
+from sim2real.envs.classic_control import cartpole, pendulum
+from sim2real.envs.model_task import ModelTask
+
+FAST = {"model_iterations": 30, "policy_iterations": 5, "particles": 8, "hidden": [16, 16], "compile": "false"}
+
+
+def constant_drift_model(step: float) -> DropoutDynamics:
+    """A 1-D model whose prediction is x' = x + step whatever the action (all weights zero, delta bias = step)."""
+    model = DropoutDynamics(2, 1, [], [4], 0.0)
+    with torch.no_grad():
+        for p in model.parameters():
+            p.zero_()
+        model.delta_head.bias.fill_(step)
+        model.log_noise_std.fill_(math.log(1e-3))
+    return model
+
+
+def line_problem(reward, termination=None, horizon: int = 10, step: float = 1.0) -> tuple[RolloutProblem, Policy]:
+    """A rollout problem on the constant-drift model, a box policy u in [-1, 1], no moment matching."""
+    model = constant_drift_model(step)
+    low, high = torch.tensor([-1.0]), torch.tensor([1.0])
+    frozen = freeze_dynamics(
+        model,
+        torch.zeros(1),
+        torch.ones(1),
+        n_class_inputs=0,
+        discrete_actions=False,
+        action_low=low,
+        action_high=high,
+        min_noise_std=1e-6,
+    )
+    policy = Policy(1, 1, [4], discrete=False, action_low=low, action_high=high)
+    settings = RolloutSettings(
+        horizon=horizon,
+        discount=1.0,
+        moment_matching=False,
+        covariance="full",
+        jitter_ladder=jitter_ladder(0.0, 0),
+        relaxation="expectation",
+        temperature=0.5,
+        categorical_inputs=False,
+    )
+    problem = RolloutProblem(
+        model=frozen,
+        reward=reward,
+        termination=termination,
+        prior=None,
+        head=policy.head,
+        policy_centre=torch.zeros(1),
+        policy_gain=torch.ones(1),
+        settings=settings,
+    )
+    return problem, policy
+
+
+def zero_noise(horizon: int, particles: int = 4) -> CommonNoise:
+    return CommonNoise(
+        start_states=torch.zeros(particles, 1),
+        start_classes=torch.zeros(particles, 0, dtype=torch.long),
+        masks=[torch.ones(particles, 4)],
+        resample=torch.zeros(horizon, particles, 1),
+        gumbel=None,
+    )
+
+
+def test_termination_stops_the_reward_and_survival_counts():
+    def one(state, action, next_state, class_probs):
+        return torch.ones_like(next_state[..., 0])
+
+    def beyond(state, action, next_state, class_probs):  # a hard edge: no gradient, but reward stops
+        return (next_state[..., 0] > 2.5).float()
+
+    problem, policy = line_problem(one, beyond, horizon=10)
+    objective = expected_return(problem, policy.population(), zero_noise(10)).objective
+    assert objective.item() == pytest.approx(3.0, abs=1e-4)  # x = 1, 2, 3: the step to 3 ends the episode
+    problem, policy = line_problem(one, None, horizon=10)
+    assert expected_return(problem, policy.population(), zero_noise(10)).objective.item() == pytest.approx(10.0)
+
+
+def test_reward_sees_state_action_and_next_state():
+    seen = {}
+
+    def reward(state, action, next_state, class_probs):
+        seen.update(state=state, action=action, next_state=next_state)
+        return -(action[..., 0] ** 2)  # an action cost, like Pendulum's 0.001 u^2
+
+    problem, policy = line_problem(reward, horizon=3)
+    with torch.no_grad():
+        policy.net[-1].weight.zero_()
+        policy.net[-1].bias.fill_(0.5)  # u = tanh(0.5): a constant action
+    objective = expected_return(problem, policy.population(), zero_noise(3)).objective
+    assert objective.item() == pytest.approx(-3 * math.tanh(0.5) ** 2, rel=1e-5)
+    assert torch.allclose(seen["next_state"] - seen["state"], torch.ones(()))  # the step before the last: 1 -> 2
+    objective.sum().backward()
+    assert policy.net[-1].bias.grad.item() < 0  # ascent lowers the bias: it pushes u towards 0
+
+
+class Drift(gym.Env):
+    """x' = x + a (Box action in [-1, 1]); random starts in [2, 3]; 5 steps."""
+
+    observation_space = gym.spaces.Box(-10.0, 10.0, (1,), np.float32)
+    action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.x, self.t = float(self.np_random.uniform(2.0, 3.0)), 0
+        return np.array([self.x], np.float32), {}
+
+    def step(self, action):
+        self.x += float(np.clip(action, -1, 1)[0])
+        self.t += 1
+        return np.array([self.x], np.float32), -abs(self.x), False, self.t >= 5, {}
+
+
+def drift_task(start="observed", episode_length: int = 5) -> ModelTask:
+    def reward(state, action, next_state, class_probs):
+        return -next_state[..., 0].abs()
+
+    return ModelTask(reward=reward, episode_length=episode_length, start=start, name="drift")
+
+
+def _play(env: gym.Env, agent: PilcoAgent, seed: int) -> None:
+    obs, _ = env.reset(seed=seed)
+    done = False
+    while not done:
+        action = agent.act(obs, True)
+        nxt, reward, terminated, truncated, _ = env.step(action)
+        agent.observe(obs, action, reward, nxt, terminated, truncated)
+        obs, done = nxt, terminated or truncated
+    agent.end_episode()
+
+
+@pytest.mark.parametrize("choice", ["observed", "gaussian", "task"])
+def test_start_distribution_choices(choice):
+    def sampler(n, generator):
+        return torch.full((n, 1), -7.0)  # the task's own start distribution: a point far from the data
+
+    env = Drift()
+    agent = make_agent(PilcoParams(**FAST, start_distribution=choice), env, seed=0, task=drift_task(sampler))
+    _play(env, agent, seed=0)
+    _play(env, agent, seed=1)
+    starts = agent.draw_noise().start_states[:, 0]
+    observed = {float(ep["obs"][0, 0]) for ep in agent.episodes}
+    if choice == "observed":
+        assert {float(s) for s in starts} <= observed
+    elif choice == "gaussian":
+        assert starts.unique().numel() == len(starts)  # fresh draws, not the observed two
+        assert 0.0 < float(starts.mean()) < 5.0
+    else:
+        assert torch.equal(starts, torch.full((8,), -7.0))
+
+
+def test_start_distribution_task_needs_a_sampler():
+    with pytest.raises(ValueError, match="start_distribution = task"):
+        make_agent(PilcoParams(**FAST, start_distribution="task"), Drift(), seed=0, task=drift_task("observed"))
+
+
+def test_one_horizon_the_episode_length_by_default_and_never_beyond_it():
+    agent = make_agent(PilcoParams(**FAST), Drift(), seed=0, task=drift_task())
+    assert agent.horizon == 5
+    assert make_agent(PilcoParams(**FAST, horizon=3), Drift(), 0, task=drift_task()).horizon == 3
+    with pytest.raises(ValueError, match="horizon = 6 exceeds"):
+        make_agent(PilcoParams(**FAST, horizon=6), Drift(), seed=0, task=drift_task())
+
+
+def test_visited_store_matches_the_exact_novelty_until_full():
+    gen = torch.Generator().manual_seed(0)
+    visited = torch.rand(50, 2, generator=gen) * 2 - 1
+    centre, scale, lengthscale = torch.tensor([0.5, -1.0]), torch.tensor([2.0, 3.0]), 0.1
+    prior = novelty_prior(
+        visited, centre=centre, scale=scale, lengthscale=lengthscale, capacity=64, class_prior=[torch.ones(2) / 2]
+    )
+    assert prior.store.count == 50 and prior.store.resolution == 0.0
+    assert torch.all(prior.store.points[50:] == FAR)
+    raw = torch.rand(40, 2, generator=gen) * 2 - 1
+    queries = raw * scale + centre  # raw states whose scaled values are ``raw``
+    exact = torch.exp(-0.5 * torch.cdist(raw, visited).pow(2).min(-1).values / lengthscale**2)
+    assert torch.allclose(prior.similarity(queries), exact, atol=1e-4)
+    full = novelty_prior(
+        visited, centre=centre, scale=scale, lengthscale=lengthscale, capacity=16, class_prior=[torch.ones(2) / 2]
+    )
+    assert full.store.count <= 16 and full.store.resolution > 0  # merged on a grid once over capacity
+
+
+def test_cmaes_improves_the_objective_on_a_synthetic_task():
+    def reward(state, action, next_state, class_probs):
+        return -((action[..., 0] - 0.6) ** 2)  # the best constant action is 0.6
+
+    problem, policy = line_problem(reward, horizon=3)
+    noise = zero_noise(3)
+
+    def evaluate(params, noise_):
+        return expected_return(problem, params, noise_)
+
+    before = float(expected_return(problem, policy.population(), noise).objective.detach())
+    settings = CmaesSettings(popsize=8, sigma0=0.5, generations=25, restarts=0, crn_steps=25)
+    stats = cmaes_search(
+        policy=policy, evaluate=evaluate, draw_noise=lambda: noise, settings=settings, rng=np.random.default_rng(0)
+    )
+    after = float(expected_return(problem, policy.population(), noise).objective.detach())
+    assert after > before + 0.2 and after > -0.05, (before, after)
+    assert stats.evaluations == 25 * 8 + 2  # the population of every generation, the start and the final mean
+
+
+def test_cmaes_leaves_numpys_global_generator_alone():
+    np.random.seed(123)
+    expected = np.random.random()
+    np.random.seed(123)
+    env = Drift()
+    agent = make_agent(
+        PilcoParams(**FAST, optimizer="cmaes", cmaes_generations=3, policy_hidden=[4], random_episodes=1),
+        env,
+        seed=0,
+        task=drift_task(),
+    )
+    _play(env, agent, seed=0)
+    _play(env, agent, seed=1)
+    assert np.random.random() == expected
+
+
+def test_load_state_dict_copies_and_constructors_leave_torch_alone():
+    threads = torch.get_num_threads()
+    env = Drift()
+    agent = make_agent(PilcoParams(**FAST, random_episodes=1), env, seed=0, task=drift_task())
+    assert torch.get_num_threads() == threads
+    _play(env, agent, seed=0)
+    _play(env, agent, seed=1)
+    state = agent.state_dict()
+    scores = []
+    for _ in range(2):  # reloading the same in-memory dict twice must give the same objective
+        agent.load_state_dict(state)
+        _play(env, agent, seed=5)
+        scores.append(agent.policy.flat())
+    assert torch.equal(scores[0], scores[1])
+
+
+def test_model_task_rejects_bad_fields():
+    with pytest.raises(ValueError, match="episode_length"):
+        ModelTask(reward=lambda *a: 0, episode_length=0)
+    with pytest.raises(ValueError, match="start"):
+        ModelTask(reward=lambda *a: 0, episode_length=5, start="uniform")
+    with pytest.raises(TypeError, match="reward"):
+        ModelTask(reward=None, episode_length=5)
+
+
+def test_pendulum_model_task_reproduces_the_env_reward_and_starts():
+    env = gym.make("Pendulum-v1")
+    task = pendulum()
+    obs, _ = env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        action = rng.uniform(-2, 2, 1).astype(np.float32)
+        nxt, reward, *_ = env.step(action)
+        got = task.reward(torch.as_tensor(obs), torch.as_tensor(action), torch.as_tensor(nxt), [])
+        assert float(got) == pytest.approx(reward, rel=1e-4, abs=1e-4)
+        obs = nxt
+    starts = task.start(1000, torch.Generator().manual_seed(0))
+    assert torch.allclose(starts[:, 0] ** 2 + starts[:, 1] ** 2, torch.ones(1000), atol=1e-5)
+    assert starts[:, 2].abs().max() <= 1.0 and starts[:, 1].min() < -0.9 and starts[:, 0].min() < -0.9
+
+
+def test_cartpole_model_task_ends_where_the_env_ends():
+    env = gym.make("CartPole-v1")
+    task = cartpole()
+    obs, _ = env.reset(seed=0)
+    done, steps = False, 0
+    while not done:
+        nxt, _, terminated, truncated, _ = env.step(1)  # always push right: the pole falls
+        ended = float(task.termination(torch.as_tensor(obs), torch.ones(2), torch.as_tensor(nxt), []))
+        assert ended > 0.5 if terminated else ended < 0.5
+        obs, done, steps = nxt, terminated or truncated, steps + 1
+    assert terminated and steps < 100
+
+
+@pytest.mark.parametrize(
+    "backend",
+    [
+        "aot_eager",  # the whole rollout traced as one graph with its backward (branch-free: fullgraph), seconds
+        pytest.param("inductor", marks=pytest.mark.slow),  # generated C++ kernels: a cold compile takes a minute
+    ],
+)
+def test_compiled_and_eager_rollouts_agree(tmp_path, monkeypatch, backend):
+    from sim2real.agents.pilco.compiled import RolloutRunner, compiler_available
+
+    if backend == "inductor" and not compiler_available():
+        pytest.skip("torch.compile needs a C++ compiler")
+    monkeypatch.setenv("TORCHINDUCTOR_CACHE_DIR", str(tmp_path / "inductor"))
+
+    def reward(state, action, next_state, class_probs):
+        return -(next_state[..., 0] ** 2) - 0.1 * action[..., 0] ** 2
+
+    def ends(state, action, next_state, class_probs):
+        return torch.sigmoid((next_state[..., 0].abs() - 4.0) / 0.1)
+
+    problem, policy = line_problem(reward, ends, horizon=3, step=0.5)
+    noise = zero_noise(3)
+    noise.resample.normal_(generator=torch.Generator().manual_seed(0))
+    runner = RolloutRunner(mode="true", cache_dir=str(tmp_path / "unused"), steps_per_episode=0, backend=backend)
+    results = []
+    for evaluate in (
+        lambda: expected_return(problem, policy.population(), noise),
+        lambda: runner.evaluate(problem, policy.population(), noise),
+    ):
+        policy.zero_grad()
+        objective = evaluate().objective
+        objective.sum().backward()
+        results.append((objective.detach(), torch.cat([p.grad.flatten() for p in policy.parameters()])))
+    (eager, eager_grad), (compiled, compiled_grad) = results
+    assert runner.compiled and runner.new_graphs == 1
+    assert torch.allclose(eager, compiled, rtol=1e-5, atol=1e-6)
+    assert torch.allclose(eager_grad, compiled_grad, rtol=1e-4, atol=1e-6)
