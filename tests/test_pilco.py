@@ -144,7 +144,7 @@ def test_learns_the_tiny_arena_in_a_few_episodes():
     assert play(env, agent, False) >= optimum
 
 
-def test_the_better_of_new_and_previous_policy_is_kept():
+def test_the_best_of_the_searched_and_the_previous_policy_is_kept():
     from sim2real.agents.pilco.search import SearchStats
 
     env = tiny_env()
@@ -153,12 +153,19 @@ def test_the_better_of_new_and_previous_policy_is_kept():
         play(env, agent, True, seed=episode)
     trained = agent.policy.flat()
     untrained = agent._new_policy().flat()
-    agent.policy.load_flat(untrained)
     problem = agent.rollout_problem()
-    assert agent._keep_better(trained, problem, SearchStats())  # the trained incumbent wins and is loaded
-    assert torch.equal(agent.policy.flat(), trained)
-    assert not agent._keep_better(untrained, problem, SearchStats())  # the untrained one loses
-    assert torch.equal(agent.policy.flat(), trained)
+    assert agent._best_candidate([untrained, trained], problem, SearchStats()) == 1  # the trained incumbent wins
+    assert agent._best_candidate([trained, untrained, untrained], problem, SearchStats()) == 0
+
+
+def test_policy_restarts_search_several_policies_and_keep_one():
+    env = tiny_env()
+    agent = make_agent(PilcoParams(**{**FAST, "policy_iterations": 5, "policy_restarts": 2}), env, seed=0)
+    for episode in range(3):
+        play(env, agent, True, seed=episode)
+    info = agent._improve_policy()
+    assert info["policy_best_run"] in (-1.0, 0.0, 1.0, 2.0)
+    assert info["policy_evaluations"] == 5  # the winner's own search
 
 
 def test_novelty_prior_decays_from_optimistic_to_final():

@@ -24,6 +24,7 @@ policy_hidden: [64, 64]
 policy_lr: 1.0e-2
 policy_iterations: 60         # Adam steps per episode
 policy_reset: true            # fresh policy before every update (a warm-started softmax saturates and stops moving)
+policy_restarts: 0            # extra searches from fresh policies per episode; the best (or the incumbent) wins
 keep_incumbent: true          # keep the previous policy when it scores higher on the refitted model
 logit_bound: 3.0              # logits = b tanh(raw / b): no action probability falls below ~0.25 %
 policy_input_gain: 5.0        # scaled state x 5 before the policy net: 1 m ~ 1 unit, sharp per-cell decisions

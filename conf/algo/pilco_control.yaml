@@ -12,6 +12,7 @@ model_iterations: 500         # 200 transitions per episode: more fit steps than
 policy_lr: 1.0e-2
 policy_iterations: 200
 policy_reset: false           # warm-start the policy: a smooth controller improves episode by episode
+policy_restarts: 1            # and search one fresh policy beside it: a warm start alone got stuck in 1 of 3 seeds
 policy_input_gain: 1.0        # the scaled state is already about [-1, 1]
 logit_bound: null
 particles: 30

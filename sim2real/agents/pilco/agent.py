@@ -204,15 +204,40 @@ class PilcoAgent:
         return info
 
     def _improve_policy(self) -> dict[str, float]:
+        """Search a policy (``1 + policy_restarts`` runs); the best of them and the incumbent on fresh noise wins."""
         p = self.params
         problem = self.rollout_problem()
         incumbent = self.policy.flat() if p.keep_incumbent and self.learn_steps > 0 else None
-        if p.policy_reset:
-            self.policy.load_state_dict(self._new_policy().state_dict())
-            self.policy_opt = torch.optim.Adam(self.policy.parameters(), lr=p.policy_lr, fused=True)
         evaluate, graphs = self.runner.evaluator(problem), self.runner.new_graphs
+        runs: list[tuple[torch.Tensor, SearchStats]] = []
+        for run in range(1 + p.policy_restarts):
+            if p.policy_reset or run > 0:  # run 0 warm-starts from the current policy unless policy_reset
+                self.policy.load_state_dict(self._new_policy().state_dict())
+                self.policy_opt = torch.optim.Adam(self.policy.parameters(), lr=p.policy_lr, fused=True)
+            stats = self._search(evaluate)
+            runs.append((self.policy.flat(), stats))
+        candidates = [flat for flat, _ in runs] + ([incumbent] if incumbent is not None else [])
+        best = self._best_candidate(candidates, problem, runs[-1][1]) if len(candidates) > 1 else 0
+        self.policy.load_flat(candidates[best])
+        stats = runs[min(best, len(runs) - 1)][1]
+        for _, other in runs:
+            if other is not stats:
+                stats.jitter_retries += other.jitter_retries
+                stats.cholesky_failures += other.cholesky_failures
+        return {
+            **stats.diagnostics(),
+            "policy_kept_incumbent": float(best == len(runs)),
+            "policy_best_run": float(best if best < len(runs) else -1),
+            "compiled": float(self.runner.compiled),
+            # the first step of a search that built a graph holds the compile (or the cache load), forward + backward
+            "compile_s": runs[0][1].first_step_s if self.runner.new_graphs > graphs else 0.0,
+        }
+
+    def _search(self, evaluate) -> SearchStats:
+        """One policy search from the current policy: Adam or CMA-ES (``algo.optimizer``)."""
+        p = self.params
         if p.optimizer == "adam":
-            stats = adam_search(
+            return adam_search(
                 policy=self.policy,
                 optimiser=self.policy_opt,
                 evaluate=evaluate,
@@ -221,42 +246,29 @@ class PilcoAgent:
                 crn_steps=p.crn_steps,
                 grad_clip=p.grad_clip,
             )
-        else:
-            settings = CmaesSettings(
-                popsize=p.cmaes_popsize,
-                sigma0=p.cmaes_sigma0,
-                generations=p.cmaes_generations,
-                restarts=p.cmaes_restarts,
-                crn_steps=p.crn_steps,
-            )
-            stats = cmaes_search(
-                policy=self.policy, evaluate=evaluate, draw_noise=self.draw_noise, settings=settings, rng=self.rng
-            )
-        kept = incumbent is not None and self._keep_better(incumbent, problem, stats)
-        return {
-            **stats.diagnostics(),
-            "policy_kept_incumbent": float(kept),
-            "compiled": float(self.runner.compiled),
-            # the first step of a search that built a graph holds the compile (or the cache load), forward + backward
-            "compile_s": stats.first_step_s if self.runner.new_graphs > graphs else 0.0,
-        }
+        settings = CmaesSettings(
+            popsize=p.cmaes_popsize,
+            sigma0=p.cmaes_sigma0,
+            generations=p.cmaes_generations,
+            restarts=p.cmaes_restarts,
+            crn_steps=p.crn_steps,
+        )
+        return cmaes_search(
+            policy=self.policy, evaluate=evaluate, draw_noise=self.draw_noise, settings=settings, rng=self.rng
+        )
 
-    def _keep_better(self, incumbent: torch.Tensor, problem: RolloutProblem, stats: SearchStats) -> bool:
-        """Score the new policy and ``incumbent`` (flat) on the same fresh noise; load the incumbent if it is better.
+    def _best_candidate(self, candidates: list[torch.Tensor], problem: RolloutProblem, stats: SearchStats) -> int:
+        """Index of the best flat policy, all scored on the same fresh noise in one batched rollout (ties: first).
 
-        A fresh policy is one local optimum of a noisy objective: now and then it is worse than the one that
-        earned the last episode's reward, and this guards against it.
+        A search is one local optimum of a noisy objective: now and then it is worse than the policy that earned
+        the last episode's reward (the incumbent, last) or than another run, and this guards against it.
         """
         noise = self.draw_noise()
-        candidates = torch.stack([self.policy.flat(), incumbent])
         with torch.no_grad():
-            result = expected_return(problem, self.policy.unflatten(candidates), noise)
+            result = expected_return(problem, self.policy.unflatten(torch.stack(candidates)), noise)
         stats.count(result)
-        new_score, old_score = (float(v) for v in result.objective)
-        if old_score > new_score:
-            self.policy.load_flat(incumbent)
-            return True
-        return False
+        scores = result.objective.tolist()
+        return max(range(len(scores)), key=lambda i: (scores[i], -i))
 
     def rollout_problem(self) -> RolloutProblem:
         """The frozen model, task functions and policy input map of this episode's policy search."""

@@ -51,6 +51,8 @@ class PilcoParams:
     policy_lr: float = 1e-2
     policy_iterations: int = 60  #: Adam steps per episode (optimizer = adam)
     policy_reset: bool = True  #: re-initialise policy and its optimiser before every update (else warm start)
+    #: extra searches per episode, each from a fresh policy; the best of all (and the incumbent) on fresh noise wins
+    policy_restarts: int = 0
     #: keep the previous policy when it scores higher than the newly optimised one on the refitted model
     keep_incumbent: bool = True
     logit_bound: float | None = 3.0  #: policy logits = b tanh(raw / b), keeps the softmax from saturating
@@ -121,7 +123,8 @@ class PilcoParams:
         at_least_one = ("model_iterations", "policy_iterations", "model_batch", "particles", "crn_steps")
         for key in (*at_least_one, "cmaes_generations", "workers", "novelty_capacity"):
             _check(getattr(self, key) >= 1, f"algo.{key} = {getattr(self, key)} must be at least 1")
-        _check(self.cmaes_restarts >= 0, f"algo.cmaes_restarts = {self.cmaes_restarts} must be >= 0")
+        for key in ("cmaes_restarts", "policy_restarts"):
+            _check(getattr(self, key) >= 0, f"algo.{key} = {getattr(self, key)} must be >= 0")
         _check(
             self.cmaes_popsize is None or self.cmaes_popsize >= 2,
             f"algo.cmaes_popsize = {self.cmaes_popsize} must be >= 2 or null",
