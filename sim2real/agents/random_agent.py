@@ -25,14 +25,22 @@ class RandomParams:
 
 
 class RandomAgent:
-    """Picks every action uniformly from its own generator; learns nothing."""
+    """Picks every action uniformly from its own generator (a Discrete index, or a point of a bounded Box);
+    learns nothing."""
 
-    def __init__(self, n_actions: int, seed: int) -> None:
-        self.n_actions = n_actions
+    def __init__(self, action_space: gym.spaces.Discrete | gym.spaces.Box, seed: int) -> None:
+        if isinstance(action_space, gym.spaces.Box) and not action_space.is_bounded():
+            raise ValueError(f"algo=random needs a bounded Box action space, got {action_space}")
+        if not isinstance(action_space, gym.spaces.Discrete | gym.spaces.Box):
+            raise ValueError(f"algo=random needs a Discrete or Box action space, got {action_space}")
+        self.action_space = action_space
         self.rng = np.random.default_rng(seed)
 
-    def act(self, obs: np.ndarray, explore: bool) -> int:
-        return int(self.rng.integers(self.n_actions))
+    def act(self, obs: np.ndarray, explore: bool) -> int | np.ndarray:
+        space = self.action_space
+        if isinstance(space, gym.spaces.Discrete):
+            return int(space.start + self.rng.integers(space.n))
+        return self.rng.uniform(space.low, space.high).astype(space.dtype)
 
     def observe(
         self,
@@ -56,5 +64,5 @@ class RandomAgent:
 
 
 def make_agent(params: RandomParams, env: gym.Env, seed: int) -> RandomAgent:
-    """A random agent over ``env``'s Discrete action space."""
-    return RandomAgent(int(env.action_space.n), seed)
+    """A random agent over ``env``'s action space (Discrete or bounded Box)."""
+    return RandomAgent(env.action_space, seed)

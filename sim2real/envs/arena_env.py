@@ -44,7 +44,8 @@ class ArenaEnv(gym.Env):
     Truncated after ``episode_length`` iterations (10, as in the paper); never terminated early.
 
     ## Info
-    ``true_x``, ``true_y`` (ground truth, NaN on a real robot), ``true_visible`` (-1 when unknown), ``robot_s``
+    ``est_x``, ``est_y``, ``detected`` (observation indices 0, 1 and N_E, for the runner's steps.csv), ``true_x``,
+    ``true_y`` (ground truth, NaN on a real robot), ``true_visible`` (-1 when unknown), ``robot_s``
     (robot-clock seconds of the iteration), ``exec_s`` (= robot_s / real_time_factor, or measured), ``reached``,
     ``message``, ``cell`` (row, col of the commanded cell).
     """
@@ -147,6 +148,9 @@ class ArenaEnv(gym.Env):
         np.minimum(np.maximum(obs, self.observation_space.low, out=obs), self.observation_space.high, out=obs)
         truth = outcome.true_pose
         info = {
+            "est_x": float(obs[0]),
+            "est_y": float(obs[1]),
+            "detected": int(obs[-1]),
             "true_x": float(truth.x) if truth else float("nan"),
             "true_y": float(truth.y) if truth else float("nan"),
             "true_visible": -1 if outcome.true_visible is None else int(outcome.true_visible),

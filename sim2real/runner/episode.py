@@ -14,8 +14,10 @@ Clocks (seconds):
 
 from __future__ import annotations
 
+import json
+import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -38,21 +40,43 @@ class EpisodeResult:
     diagnostics: dict[str, float] = field(default_factory=dict)
 
 
-def step_row(t: int, action: int, obs: np.ndarray, reward: float, info: dict[str, Any]) -> dict[str, Any]:
-    """The steps.csv fields of one iteration (episode and phase are added by the caller)."""
+def step_row(t: int, action: int | np.ndarray, reward: float, info: Mapping[str, Any]) -> dict[str, Any]:
+    """The steps.csv fields of one iteration (episode and phase are added by the caller).
+
+    The arena's fields (estimated and true position, detected and visible enemies, reached) come from ``info``,
+    which :class:`~sim2real.envs.arena_env.ArenaEnv` fills; an env without them (a Gymnasium task) leaves those
+    cells empty. A box action is written as its number (1-D) or as a JSON list.
+    """
     return {
         "t": t,
-        "action": action,
-        "est_x": float(obs[0]),
-        "est_y": float(obs[1]),
-        "true_x": float(info.get("true_x", float("nan"))),
-        "true_y": float(info.get("true_y", float("nan"))),
-        "detected": round(float(obs[-1])),
+        "action": action_cell(action),
+        "est_x": float(info.get("est_x", math.nan)),
+        "est_y": float(info.get("est_y", math.nan)),
+        "true_x": float(info.get("true_x", math.nan)),
+        "true_y": float(info.get("true_y", math.nan)),
+        "detected": int(info["detected"]) if "detected" in info else None,
         "true_visible": int(info.get("true_visible", -1)),
         "reward": float(reward),
         "reached": bool(info.get("reached", True)),
         "exec_s": float(info.get("exec_s", 0.0)),
     }
+
+
+def action_cell(action: int | np.ndarray) -> int | float | str:
+    """A discrete action as its index; a box action as a float (one dimension) or a JSON list of floats."""
+    if isinstance(action, int | np.integer):
+        return int(action)
+    values = np.asarray(action, dtype=float).ravel()
+    return float(values[0]) if values.size == 1 else json.dumps([round(float(v), 6) for v in values])
+
+
+def env_action(env: gym.Env, action: Any) -> int | np.ndarray:
+    """The agent's action in the form ``env.step`` takes: an int for Discrete spaces, else an array of the
+    space's dtype and shape."""
+    space = env.action_space
+    if isinstance(space, gym.spaces.Discrete):
+        return int(action)
+    return np.asarray(action, dtype=space.dtype).reshape(space.shape)
 
 
 def _reset(env: gym.Env, seed: int | None) -> tuple[np.ndarray, float]:
@@ -85,14 +109,14 @@ def run_episode(
     done = False
     while not done:
         start = time.perf_counter()
-        action = int(agent.act(obs, explore=learn))
+        action = env_action(env, agent.act(obs, explore=learn))
         result.compute_s += time.perf_counter() - start
         next_obs, reward, terminated, truncated, info = env.step(action)
         if learn:
             start = time.perf_counter()
             agent.observe(obs, action, float(reward), next_obs, bool(terminated), bool(truncated))
             result.compute_s += time.perf_counter() - start
-        row = step_row(result.n_iterations, action, next_obs, float(reward), info)
+        row = step_row(result.n_iterations, action, float(reward), info)
         result.exec_s += row["exec_s"]
         result.reward += float(reward)
         result.failed_moves += 0 if row["reached"] else 1
