@@ -2,6 +2,7 @@
 # The schema is sim2real.config.schema.TrainConfig; each group is validated against its dataclass.
 defaults:
   - train_schema
+  - task: arena
   - arena: icra2019
   - case: 1v2
   - optional backend_schema@backend: ${backend}
@@ -25,9 +26,9 @@ torch_threads: 1
 
 hydra:
   run:
-    dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${algo.name}_${case.name}_${backend.name}_s${seed}
+    dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${sim2real.run_name:${algo.name},${task.name},${task.env_id},${case.name},${backend.name}}_s${seed}
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
-    subdir: ${hydra.job.num}_${algo.name}_${case.name}_${backend.name}_s${seed}
+    subdir: ${hydra.job.num}_${sim2real.run_name:${algo.name},${task.name},${task.env_id},${case.name},${backend.name}}_s${seed}
   job:
     chdir: false

@@ -119,7 +119,16 @@ def warm_up(params: DQNParams, env: gym.Env) -> None:
     np.random.set_state(np_state)
 
 
-def make_agent(params: DQNParams, env: gym.Env, seed: int) -> DQNAgent:
-    """The DQN agent for ``env`` (Box observations, Discrete actions); torch and numpy are seeded by the runner."""
+def make_agent(params: DQNParams, env: gym.Env, seed: int, *, task: Any = None) -> DQNAgent:
+    """The DQN agent for ``env`` (Box observations, Discrete actions); torch and numpy are seeded by the runner.
+
+    ``task`` (a task's differentiable model) is not used by a model-free learner.
+    """
+    if not isinstance(env.action_space, gym.spaces.Discrete):
+        raise ValueError(
+            f"DQN needs a Discrete action space, the env has {env.action_space}: set task.discrete_actions=<n>"
+        )
+    if not isinstance(env.observation_space, gym.spaces.Box):
+        raise ValueError(f"DQN needs a Box observation space, the env has {env.observation_space}")
     warm_up(params, env)
     return DQNAgent(params, env.observation_space, env.action_space, seed)

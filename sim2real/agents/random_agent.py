@@ -63,6 +63,6 @@ class RandomAgent:
         self.rng.bit_generator.state = state["rng"]
 
 
-def make_agent(params: RandomParams, env: gym.Env, seed: int) -> RandomAgent:
+def make_agent(params: RandomParams, env: gym.Env, seed: int, *, task: Any = None) -> RandomAgent:
     """A random agent over ``env``'s action space (Discrete or bounded Box)."""
     return RandomAgent(env.action_space, seed)

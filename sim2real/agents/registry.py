@@ -1,8 +1,9 @@
 """Algorithm name (``algo.name`` in the config) -> its parameter schema and its agent factory.
 
 ``params`` names a light module's dataclass (the schema of ``conf/algo/<name>.yaml``; importing it must not import
-torch or tianshou, so config errors are reported fast). ``factory`` names ``make_agent(params, env, seed) -> Agent``,
-imported only when that algorithm runs.
+torch or tianshou, so config errors are reported fast). ``factory`` names
+``make_agent(params, env, seed, *, task=None) -> Agent``, imported only when that algorithm runs; ``task`` is the
+task's differentiable model (:class:`sim2real.envs.model_task.ModelTask`) on a Gymnasium task, None on the arena.
 """
 
 from __future__ import annotations
@@ -16,12 +17,15 @@ from typing import Any
 class AlgorithmEntry:
     params: str  # "module:DataclassName"
     factory: str  # "module:make_agent"
+    model_based: bool = False  # learns a model and needs the task's differentiable reward (``task=``)
 
 
 ALGORITHMS: dict[str, AlgorithmEntry] = {
     "random": AlgorithmEntry("sim2real.agents.random_agent:RandomParams", "sim2real.agents.random_agent:make_agent"),
     "dqn": AlgorithmEntry("sim2real.agents.dqn_params:DQNParams", "sim2real.agents.dqn:make_agent"),
-    "pilco": AlgorithmEntry("sim2real.agents.pilco.params:PilcoParams", "sim2real.agents.pilco.agent:make_agent"),
+    "pilco": AlgorithmEntry(
+        "sim2real.agents.pilco.params:PilcoParams", "sim2real.agents.pilco.agent:make_agent", model_based=True
+    ),
 }
 
 
@@ -42,5 +46,10 @@ def params_class(name: str) -> type:
 
 
 def agent_factory(name: str) -> Any:
-    """``make_agent(params, env, seed)`` of algorithm ``name``."""
+    """``make_agent(params, env, seed, *, task=None)`` of algorithm ``name``."""
     return _load(_entry(name).factory)
+
+
+def is_model_based(name: str) -> bool:
+    """Whether algorithm ``name`` needs the task's differentiable model (``task.model``)."""
+    return _entry(name).model_based

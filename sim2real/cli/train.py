@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+import gymnasium as gym
 import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
@@ -29,6 +30,7 @@ from omegaconf.errors import OmegaConfBaseException
 from sim2real.backends.base import RobotUnavailable
 from sim2real.config.presets import ConfigError, build_params
 from sim2real.config.schema import EvalSection, OutputSection, TrainConfig, TrainSection, register_configs
+from sim2real.envs.gym_task import TaskParams, load_model_task, make_task_env, run_labels
 from sim2real.world.arena import ArenaError
 
 log = logging.getLogger("sim2real.train")
@@ -60,6 +62,7 @@ def validate(cfg: DictConfig) -> dict[str, Any]:
             "train": build_params(TrainSection, _container(cfg.train), "train"),
             "eval": build_params(EvalSection, _container(cfg.eval), "eval"),
             "output": build_params(OutputSection, _container(cfg.output), "output"),
+            "task": build_params(TaskParams, _container(cfg.task), "task"),
         }
         if int(cfg.torch_threads) < 1:
             raise ConfigError(f"torch_threads = {cfg.torch_threads} must be at least 1")
@@ -72,10 +75,17 @@ def validate(cfg: DictConfig) -> dict[str, Any]:
     return sections
 
 
-def build_env(cfg: DictConfig):
-    """The ArenaEnv of the config (validates arena, case, backend and detection)."""
+def build_env(cfg: DictConfig, task: TaskParams | None = None):
+    """The env of the config: a Gymnasium task's env, else the ArenaEnv (validates arena, case, backend and
+    detection)."""
     from sim2real.envs.arena_env import ArenaEnv
 
+    task = task or build_params(TaskParams, _container(cfg.task), "task")
+    if not task.is_arena:
+        try:
+            return make_task_env(task)
+        except (TypeError, ValueError, gym.error.Error) as err:  # bad env_kwargs, a space it cannot discretise
+            raise RunSetupError(f"task={task.name}: {err}") from err
     try:
         return ArenaEnv(
             case=_container(cfg.case),
@@ -94,28 +104,44 @@ def build_run(cfg: DictConfig, run_dir: Path):
         RunSetupError: a bad value, naming its key (nothing has been written yet).
     """
     sections = validate(cfg)
-    env = build_env(cfg)
+    task = sections["task"]
+    env = build_env(cfg, task)
     import torch  # heavy imports only once the config is known to be good
 
-    from sim2real.agents.registry import agent_factory
     from sim2real.runner.checkpoint import seed_everything
     from sim2real.runner.run import RunSpec
 
     torch.set_num_threads(int(cfg.torch_threads))
     seed = int(cfg.seed)
     seed_everything(seed)  # in every job: joblib's loky workers are reused across jobs
-    agent = agent_factory(sections["algo"].name)(sections["algo"], env, seed)
+    agent = _build_agent(sections["algo"], env, seed, task)
+    case, backend = run_labels(task=task.name, env_id=task.env_id, case=cfg.case.name, backend=cfg.backend.name)
     spec = RunSpec(
         run_dir=run_dir,
         train_episodes=sections["train"].episodes,
         eval_episodes=sections["eval"].episodes,
         seed=seed,
-        labels={"algo": cfg.algo.name, "case": cfg.case.name, "backend": cfg.backend.name, "seed": seed},
-        optimal_reward=float(env.oracle.reward),
+        labels={"algo": cfg.algo.name, "case": case, "backend": backend, "seed": seed},
+        optimal_reward=float(env.oracle.reward) if task.is_arena else _optional(task.optimal_return),
         progress=sections["output"].progress,
         log_every=sections["output"].log_every,
     )
     return spec, env, agent
+
+
+def _build_agent(params: Any, env: Any, seed: int, task: TaskParams) -> Any:
+    """The algorithm's agent for ``env``; a task's model (its differentiable reward) goes to model-based agents."""
+    from sim2real.agents.registry import agent_factory, is_model_based
+
+    try:
+        model_task = load_model_task(task) if is_model_based(params.name) else None
+        return agent_factory(params.name)(params, env, seed, task=model_task)
+    except (TypeError, ValueError) as err:
+        raise RunSetupError(f"algo={params.name} on task={task.name}: {err}") from err
+
+
+def _optional(value: float | None) -> float:
+    return float("nan") if value is None else float(value)
 
 
 def run(cfg: DictConfig, run_dir: Path, resume: bool) -> int:
@@ -143,7 +169,8 @@ def _summary(episodes_csv: Path) -> str:
     means = table.groupby("phase")["reward"].mean()
     optimum = table["optimal_reward"].iloc[0] if len(table) else float("nan")
     parts = [f"mean {phase} reward {means[phase]:.2f}" for phase in ("train", "test") if phase in means]
-    return ", ".join(parts) + f" (optimum {optimum:g}); episodes in {episodes_csv}"
+    known = f" (optimum {optimum:g})" if pd.notna(optimum) else ""
+    return ", ".join(parts) + f"{known}; episodes in {episodes_csv}"
 
 
 def _discard_run_dir(run_dir: Path) -> None:

@@ -22,10 +22,11 @@ from typing import Any
 
 import yaml
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING
+from omegaconf import MISSING, OmegaConf
 
 from sim2real.agents.registry import params_class
 from sim2real.backends.sim import SimParams
+from sim2real.envs.gym_task import TaskParams, run_labels
 from sim2real.sensing.detection import DetectionParams
 from sim2real.world.build import ArenaParams
 from sim2real.world.case import Case
@@ -75,6 +76,8 @@ class TrainConfig:
     resume: str | None = None  #: a run dir to continue (``sim2real-train resume=<run dir>``)
     output: OutputSection = field(default_factory=OutputSection)
     torch_threads: int = 1  #: torch.set_num_threads; 1 is fastest for these tiny networks
+    #: the environment: the built-in arena (default) or a Gymnasium task (``task=pendulum``)
+    task: TaskParams = field(default_factory=TaskParams)
     arena: ArenaParams = MISSING
     case: Case = MISSING
     detection: DetectionParams = MISSING
@@ -130,8 +133,15 @@ def backend_schemas() -> dict[str, type]:
     return {option: classes[kind] for option, kind in kinds.items() if classes.get(kind) is not None}
 
 
+def run_name(algo: str, task: str, env_id: str | None, case: str, backend: str) -> str:
+    """The run dir name's middle part: ``<algo>_<case>_<backend>``; a Gymnasium task: ``<algo>_<task>_gym``."""
+    return "_".join([algo, *run_labels(task=task, env_id=env_id, case=case, backend=backend)])
+
+
 def register_configs(store: ConfigStore | None = None) -> ConfigStore:
-    """Register the primary schema and the group schemas in Hydra's ConfigStore (idempotent)."""
+    """Register the primary schema, the group schemas and the ``sim2real.run_name`` resolver (idempotent)."""
+    if not OmegaConf.has_resolver("sim2real.run_name"):
+        OmegaConf.register_new_resolver("sim2real.run_name", run_name)
     cs = store or ConfigStore.instance()
     cs.store(name="train_schema", node=TrainConfig)
     for option, cls in algo_schemas().items():

@@ -15,9 +15,10 @@ from typing import Any
 
 from sim2real.plotting.runs import Run
 
-#: Overrides that never define a group: the replicate index, names already in the group key, and settings that
-#: change how long or how verbosely a run goes but not what it learns (runs of different lengths are replicates).
-IGNORED_KEYS = frozenset({"seed", "algo.name", "case.name", "backend.name", "resume", "torch_threads"})
+#: Overrides that never define a group: the replicate index, names already in the group key (a task is the
+#: key's case), and settings that change how long or how verbosely a run goes but not what it learns (runs of
+#: different lengths are replicates).
+IGNORED_KEYS = frozenset({"seed", "algo.name", "case.name", "backend.name", "task", "resume", "torch_threads"})
 IGNORED_PREFIXES = ("hydra", "train.", "eval.", "output.")
 #: Config groups whose selection is part of the group key through ``cfg.<group>.name``; a preset with another
 #: file name than its ``name`` (``algo=dqn_real``, name dqn) is a variant.

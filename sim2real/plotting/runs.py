@@ -18,10 +18,12 @@ from typing import Any
 import pandas as pd
 import yaml
 
+from sim2real.envs.gym_task import run_labels
 from sim2real.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
 
-#: Columns that must hold numbers in every kept row (rows where they do not are dropped with a warning).
-EPISODE_NUMERIC = ("episode", "reward", "optimal_reward", "n_iterations", "compute_s", "exec_s")
+#: Columns that must hold numbers in every kept row (rows where they do not are dropped with a warning);
+#: ``optimal_reward`` may be empty (a Gymnasium task whose optimum is unknown).
+EPISODE_NUMERIC = ("episode", "reward", "n_iterations", "compute_s", "exec_s")
 STEP_NUMERIC = ("episode", "t")
 _TEXT_COLUMNS = ("phase", "algo", "case", "backend")
 
@@ -36,7 +38,8 @@ class Run:
 
     Attributes:
         path: the run directory.
-        algo, case, backend: ``cfg.algo.name``, ``cfg.case.name``, ``cfg.backend.name``.
+        algo, case, backend: ``cfg.algo.name``, ``cfg.case.name``, ``cfg.backend.name`` (a Gymnasium task:
+            ``cfg.task.name`` and ``gym``, as in the CSV columns).
         seed: ``cfg.seed``.
         config: the resolved ``.hydra/config.yaml`` as plain Python values.
         overrides: the command-line overrides of this job (``.hydra/overrides.yaml``), e.g. ``algo.lr=0.01``.
@@ -161,6 +164,9 @@ def load_run(path: Path, warn: list[str]) -> Run:
         algo, case, backend = (_identity(config, episodes, key) for key in ("algo", "case", "backend"))
     except RunSkipped as err:
         raise RunSkipped(f"{path}: {err}") from err
+    task = config.get("task")
+    if isinstance(task, dict) and task.get("env_id"):  # a Gymnasium task, not the arena
+        case, backend = run_labels(task=str(task.get("name")), env_id=task["env_id"], case=case, backend=backend)
     seed = config.get("seed", episodes["seed"].iloc[0] if "seed" in episodes else 0)
     return Run(
         path=path,

@@ -14,7 +14,12 @@ from matplotlib.figure import Figure
 #: One colour per algorithm (the paper draws Deep PILCO red).
 ALGO_COLOURS = {"pilco": "#d62728", "dqn": "#1f77b4", "random": "#7f7f7f"}
 ALGO_NAMES = {"pilco": "Deep PILCO", "dqn": "DQL", "random": "random policy"}
-BACKEND_NAMES = {"sim": "simulator (sim)", "twin": "real-robot twin (twin)", "ros": "real robot (ros)"}
+BACKEND_NAMES = {
+    "sim": "simulator (sim)",
+    "twin": "real-robot twin (twin)",
+    "ros": "real robot (ros)",
+    "gym": "Gymnasium task",
+}
 FORMATS = ("png", "pdf", "svg")
 _FALLBACK_COLOURS = ("#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#bcbd22", "#17becf")
 

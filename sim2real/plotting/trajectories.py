@@ -19,6 +19,7 @@ from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon, Rectangle
 
+from sim2real.envs.gym_task import GYM_BACKEND
 from sim2real.plotting.groups import RunGroup, primary_groups
 from sim2real.plotting.options import FigureSkipped, PlotOptions
 from sim2real.plotting.runs import Run
@@ -143,11 +144,12 @@ def _arena_handles() -> list:
 
 
 def make_trajectories(groups: list[RunGroup], options: PlotOptions, warn: list[str] | None = None) -> list[Path]:
-    """Write ``trajectories``: one panel per case x backend with a logged test episode."""
+    """Write ``trajectories``: one panel per arena case x backend with a logged test episode."""
     warn = [] if warn is None else warn
-    chosen = [g for g in primary_groups(groups) if any(greedy_path(r) is not None for r in g.runs)]
+    arena = [g for g in primary_groups(groups) if g.key.backend != GYM_BACKEND]  # a Gymnasium task has no field
+    chosen = [g for g in arena if any(greedy_path(r) is not None for r in g.runs)]
     if not chosen:
-        raise FigureSkipped("no test episode in any steps.csv")
+        raise FigureSkipped("no arena run with a test episode in its steps.csv")
     slots = sorted({(g.key.case, g.key.backend) for g in chosen}, key=lambda s: (s[0], backend_order(s[1])))
     cols = min(2, len(slots))
     rows = int(np.ceil(len(slots) / cols))

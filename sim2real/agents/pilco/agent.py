@@ -335,7 +335,7 @@ class PilcoAgent:
         }
 
 
-def make_agent(params: PilcoParams, env: gym.Env, seed: int) -> PilcoAgent:
+def make_agent(params: PilcoParams, env: gym.Env, seed: int, *, task: Any = None) -> PilcoAgent:
     """Deep PILCO for ``env``; ArenaEnv's task (reward P(N_E = n)) is built automatically.
 
     Other environments: build a :class:`PilcoTask` and call ``PilcoAgent(params, task, seed)``.
