@@ -85,9 +85,9 @@ def test_reaching_counts_iterations_and_minutes_to_a_threshold(hand_made: Path) 
 
 def test_t_interval_matches_hand_computation() -> None:
     band = mean_band(np.array([[1.0, 0.0], [2.0, np.nan], [3.0, np.nan]]), "t")
-    half = 4.303 * 1.0 / math.sqrt(3)  # t(0.975, 2) x sample std 1 / sqrt(3)
+    half = 4.303 * 1.0 / math.sqrt(3)  # t(0.975, 2) x sample std 1 / sqrt(3), t from a printed table
     assert band.mean == pytest.approx([2.0, 0.0])
-    assert band.low[0] == pytest.approx(2.0 - half) and band.high[0] == pytest.approx(2.0 + half)
+    assert band.low[0] == pytest.approx(2.0 - half, abs=1e-3) and band.high[0] == pytest.approx(2.0 + half, abs=1e-3)
     assert band.low[1] == band.high[1] == 0.0 and list(band.count) == [3, 1]  # one seed: no band
 
 
@@ -99,10 +99,10 @@ def test_bootstrap_band_is_reproducible_and_inside_the_data() -> None:
     assert first.low[1] == first.high[1] == 5.0
 
 
-def test_t_quantiles_from_the_table_and_between_entries() -> None:
-    assert t_quantile_975(6) == pytest.approx(2.447)
-    assert t_quantile_975(50) == pytest.approx(2.0105)
-    assert t_quantile_975(1000) == pytest.approx(1.96)
+def test_t_quantiles_match_a_printed_table() -> None:
+    assert t_quantile_975(6) == pytest.approx(2.447, abs=1e-3)
+    assert t_quantile_975(50) == pytest.approx(2.009, abs=1e-3)
+    assert t_quantile_975(1000) == pytest.approx(1.962, abs=1e-3)
     with pytest.raises(ValueError, match="degrees of freedom"):
         t_quantile_975(0)
 

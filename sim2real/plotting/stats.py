@@ -11,30 +11,16 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from scipy import stats as scipy_stats
 
-#: Two-sided 95 % quantiles of Student's t (0.975 quantile) by degrees of freedom; scipy is not a dependency.
-_T975 = {
-    1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
-    11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 16: 2.120, 17: 2.110, 18: 2.101, 19: 2.093, 20: 2.086,
-    21: 2.080, 22: 2.074, 23: 2.069, 24: 2.064, 25: 2.060, 26: 2.056, 27: 2.052, 28: 2.048, 29: 2.045, 30: 2.042,
-    40: 2.021, 60: 2.000, 120: 1.980,
-}  # fmt: skip
 CI_METHODS = ("t", "bootstrap")
 
 
-def t_quantile_975(dof: int) -> float:
-    """The 0.975 quantile of Student's t with ``dof`` degrees of freedom (table; linear between 30, 40, 60, 120)."""
-    if dof < 1:
+def t_quantile_975(dof: int | np.ndarray) -> float | np.ndarray:
+    """The 0.975 quantile of Student's t with ``dof`` degrees of freedom (at least 1): the 95 % interval's factor."""
+    if np.any(np.asarray(dof) < 1):
         raise ValueError(f"degrees of freedom = {dof} must be at least 1")
-    if dof in _T975:
-        return _T975[dof]
-    if dof > 120:
-        return 1.960
-    known = sorted(_T975)
-    upper = next(k for k in known if k > dof)
-    lower = max(k for k in known if k < dof)
-    frac = (dof - lower) / (upper - lower)
-    return _T975[lower] + frac * (_T975[upper] - _T975[lower])
+    return scipy_stats.t.ppf(0.975, dof)
 
 
 @dataclass(frozen=True)
@@ -70,18 +56,27 @@ def mean_band(values_SP: np.ndarray, method: str = "t", resamples: int = 2000, s
 
 def _t_interval(values_SP: np.ndarray, mean: np.ndarray, count: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     std = np.nanstd(values_SP, axis=0, ddof=1)
-    quantile = np.array([t_quantile_975(int(n) - 1) if n >= 2 else np.nan for n in count])
+    quantile = np.where(count >= 2, t_quantile_975(np.maximum(count - 1, 1)), np.nan)
     half = quantile * std / np.sqrt(np.maximum(count, 1))
     return mean - half, mean + half
 
 
 def _bootstrap_interval(values_SP: np.ndarray, resamples: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Percentile bootstrap over seeds, resampling each point's present seeds."""
-    rng = np.random.default_rng(seed)
-    n_seeds = values_SP.shape[0]
-    pick_BS = rng.integers(0, n_seeds, size=(resamples, n_seeds))
-    means_BP = np.nanmean(values_SP[pick_BS], axis=1)
-    return np.nanpercentile(means_BP, 2.5, axis=0), np.nanpercentile(means_BP, 97.5, axis=0)
+    """Percentile bootstrap of the mean over seeds (scipy.stats.bootstrap): the same resampled seeds for every
+    point, each point's mean over the seeds present there."""
+    if values_SP.shape[0] < 2:
+        return values_SP[0], values_SP[0]
+    result = scipy_stats.bootstrap(
+        (values_SP,),
+        np.nanmean,
+        n_resamples=resamples,
+        axis=0,
+        vectorized=True,
+        method="percentile",
+        confidence_level=0.95,
+        rng=np.random.default_rng(seed),
+    )
+    return result.confidence_interval.low, result.confidence_interval.high
 
 
 def rolling_mean(values: np.ndarray, window: int) -> np.ndarray:
