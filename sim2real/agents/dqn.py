@@ -12,6 +12,7 @@ initialisation torch's global generator.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import pickle
 from typing import Any
@@ -101,7 +102,8 @@ class DQNAgent:
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.algorithm.load_state_dict(state["algorithm"])
+        """Restore :meth:`state_dict`'s output; ``state`` is copied, never modified (tianshou pops keys)."""
+        self.algorithm.load_state_dict(copy.deepcopy(state["algorithm"]))
         self.buffer = pickle.loads(state["buffer"])
         self.n_updates = int(state["n_updates"])
 
