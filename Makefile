@@ -8,7 +8,7 @@ BIN    := $(VENV)/bin
 TORCH_SPEC ?= torch==2.13.0
 ARGS ?=
 
-.PHONY: train test lint bench bench-dqn clean
+.PHONY: train test lint bench bench-dqn scale-joblib scale-submitit scale-ray bench-launchers clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,5 +32,33 @@ bench: $(BIN)/.installed
 bench-dqn: $(BIN)/.installed
 	$(BIN)/python scripts/bench_dqn.py
 
+# Scale-out, tested: the same small sweep (DQL, 1v2, SEEDS seeds x EPISODES episodes) through each launcher.
+SEEDS ?= 8
+EPISODES ?= 100
+SWEEP = --seeds $(SEEDS) --episodes $(EPISODES)
+RAY_VENV ?= .venv-ray
+RAY_BIN := $(RAY_VENV)/bin
+
+# hydra-ray-launcher pins cloudpickle<3, which the joblib launcher's joblib cannot use: Ray gets its own venv.
+$(RAY_BIN)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(RAY_VENV)
+	$(RAY_BIN)/pip install --quiet --upgrade pip
+	$(RAY_BIN)/pip install --quiet $(TORCH_SPEC)
+	$(RAY_BIN)/pip install --quiet -e '.[ray]'
+	touch $@
+
+scale-joblib: $(BIN)/.installed
+	$(BIN)/python scripts/bench_launchers.py --launcher joblib $(SWEEP)
+
+scale-submitit: $(BIN)/.installed
+	$(BIN)/python scripts/bench_launchers.py --launcher submitit $(SWEEP)
+
+scale-ray: $(RAY_BIN)/.installed
+	RAY_USAGE_STATS_ENABLED=0 $(RAY_BIN)/python scripts/bench_launchers.py --launcher ray $(SWEEP)
+
+bench-launchers: scale-joblib scale-submitit scale-ray
+	$(BIN)/python scripts/bench_launchers.py --compare outputs/bench_launchers/joblib \
+		outputs/bench_launchers/submitit outputs/bench_launchers/ray
+
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) $(RAY_VENV) build *.egg-info
