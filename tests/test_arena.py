@@ -69,6 +69,13 @@ def test_cell_size_leaving_no_free_cell_is_named(icra):
         Grid(icra, 9.0, (0.60, 0.45))
 
 
+def test_a_grid_too_fine_to_build_is_refused_before_it_is_built(icra):
+    """arena.cell_size = 0.001 hung in set-up (40 million cells); the bound names the smallest cell size."""
+    with pytest.raises(ArenaError, match=r"at most 100,000 are supported \(arena.cell_size >= 0.02 m here\)"):
+        Grid(icra, 0.001, (0.60, 0.45))
+    assert Grid(icra, 0.05, (0.60, 0.45)).shape == (100, 160)
+
+
 def test_obstacle_outside_field_is_named():
     with pytest.raises(ArenaError, match=r"arena.obstacles.far"):
         arena_from_spec("x", [2.0, 2.0], {"far": [5.0, 5.0, 6.0, 6.0]})

@@ -52,6 +52,10 @@ def _case(**overrides):
         (_case(enemies=[[7.9, 2.5, 0.0]]), r"case.enemies\[0\] .* leaves the field"),
         (_case(target=2), r"case.target = 2 must lie between 0 and the number of enemies \(1\)"),
         (_case(enemies=[[1.0, 2.0]]), r"case.enemies\[0\] = \[1.0, 2.0\] must be \[x, y, yaw_deg\]"),
+        (
+            _case(enemies=[[4.5, 1.0, 90.0], [4.6, 1.2, 0.0]], target=2),
+            r"case.enemies\[1\] = \[4.6, 1.2, 0.0\]: the enemy overlaps case.enemies\[0\]",
+        ),
     ],
 )
 def test_bad_cases_name_the_field_and_value(case, message):

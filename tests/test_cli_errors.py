@@ -22,6 +22,25 @@ BAD_OVERRIDES = [
     ("detection.min_points=1", "detection.min_points"),
     ("torch_threads=0", "torch_threads"),
     ("output.progress=maybe", "output.progress"),
+    # NaN and inf pass "x <= 0" checks: refused everywhere a number must be finite, naming the full key
+    ("algo.lr=nan", "algo.lr = nan must be a finite number"),
+    ("algo.lr=inf", "algo.lr = inf must be a finite number"),
+    ("backend.real_time_factor=nan", "backend.real_time_factor = nan must be a finite number"),
+    ("backend.localisation_noise=nan", "backend.localisation_noise = nan must be a finite number"),
+    ("backend.stop_noise=inf", "backend.stop_noise = inf must be a finite number"),
+    ("backend.lidar.range_max=nan", "backend.lidar.range_max = nan must be a finite number"),
+    ("detection.max_radius=nan", "detection.max_radius = nan must be a finite number"),
+    ("arena.cell_size=nan", "arena.cell_size = nan must be a finite number"),
+    ("case.start=[0.5,nan]", "case.start[1] = nan must be a finite number"),
+    ("seed=-1", "seed = -1 must lie in 0..4294967295"),
+    ("seed=18446744073709551617", "seed = 18446744073709551617 must lie in"),
+    ("algo.buffer_size=100000000000", "algo.buffer_size = 100000000000 transitions would take about"),
+    ("arena.cell_size=0.001", "arena.cell_size = 0.001 m gives 5000 x 8000 = 40,000,000 cells"),
+    ("backend.refused_move_s=-1", "backend.refused_move_s"),
+    (
+        "case.enemies=[[4.5,1.0,90.0],[4.7,1.0,90.0]]",
+        "case.enemies[1] = [4.7, 1.0, 90.0]: the enemy overlaps case.enemies[0]",
+    ),
 ]
 
 
@@ -33,6 +52,7 @@ def test_bad_override_exits_non_zero_naming_the_key_and_writes_nothing(train_cli
     captured = capsys.readouterr()
     assert code != 0
     assert key in captured.err + captured.out
+    assert "Traceback" not in captured.err + captured.out
     assert not run_dir.exists()
     assert not list(tmp_path.rglob("*.csv"))
 
@@ -53,3 +73,17 @@ def test_exit_code_and_message_from_the_real_process(run_train, tmp_path):
 def test_resume_of_a_dir_that_is_no_run_fails_clearly(train_cli, tmp_path, capsys):
     assert train_cli([f"resume={tmp_path}"]) == 2
     assert "config.yaml does not exist" in capsys.readouterr().err
+
+
+def test_rect_messages_are_rounded_plain_numbers(train_cli, tmp_path, capsys):
+    """Map-derived rectangles used to print as Rect(x_min=np.float64(0.0), ... 8.100000000000001)."""
+    from sim2real.world.arena import arena_from_spec
+    from sim2real.world.rosmap import write_ros_map
+
+    write_ros_map(arena_from_spec("field", [8.0, 5.0], {"O4": [3.5, 2.375, 4.5, 2.625]}), tmp_path / "maps")
+    map_yaml = tmp_path / "maps" / "field.yaml"
+    args = ["algo=random", "case=1v1", "arena=rosmap", f"arena.map_yaml={map_yaml}", "case.enemies=[[4.0,2.5,0.0]]"]
+    assert train_cli([*args, f"hydra.run.dir={tmp_path / 'run'}"]) == 2
+    err = capsys.readouterr().err
+    assert "np.float64" not in err and "00000001" not in err
+    assert "the enemy overlaps obstacle M" in err and "(x 3.5..4.5 m, y 2.35..2.65 m)" in err  # map pixels: 5 cm

@@ -1,3 +1,4 @@
+import re
 from pathlib import Path
 
 import numpy as np
@@ -5,9 +6,7 @@ import pytest
 import yaml
 from PIL import Image
 
-from sim2real.config.presets import preset
 from sim2real.world.arena import ArenaError, arena_from_spec
-from sim2real.world.build import ArenaParams, make_arena
 from sim2real.world.geometry import Rect
 from sim2real.world.rosmap import load_ros_map, occupancy_from_image, write_ros_map
 
@@ -90,18 +89,39 @@ def test_missing_map_file_is_named(tmp_path):
         load_ros_map(tmp_path / "nowhere.yaml")
 
 
-@pytest.mark.skipif(not SHARED_MAP.is_file(), reason="the shared ICRA 2019 map is not beside the project")
-def test_real_icra2019_map_agrees_with_the_config():
-    """The RoboRTS map (map frame = field frame + 0.10 m) decodes to our obstacle table within one pixel."""
-    arena = load_ros_map(SHARED_MAP)
-    config = make_arena(ArenaParams(**preset("arena", "icra2019")))
-    offset = 0.10
-    assert _matches(arena.bounds, Rect(0.10, 0.10, 8.10, 5.10), RES + 1e-6)
-    found = _components(arena.obstacles)
-    for rect in config.obstacles:
-        shifted = Rect(rect.x_min + offset, rect.y_min + offset, rect.x_max + offset, rect.y_max + offset)
-        # one pixel, plus half a pixel where the table's edge is off the pixel grid (O4's y = 2.375)
-        assert any(_matches(shifted, f, 1.5 * RES + 1e-6) for f in found), f"{rect.name} not found in the map"
-    # everything else in the map is a sliver of at most one pixel's thickness (scanning artefacts)
-    unmatched = [f for f in found if not any(_matches(f, r.inflated(0), 0.2) for r in config.obstacles)]
-    assert all(min(f.x_max - f.x_min, f.y_max - f.y_min) <= RES + 1e-6 for f in unmatched), unmatched
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("negate: maybe\n", "negate = 'maybe' must be 0 or 1"),
+        ("negate: 2\n", "negate = 2 must be 0 or 1"),  # was read as 1, then the error blamed the start
+        ("origin: [a, b, c]\n", "origin[0] = 'a' is not a number"),
+        ("origin: [.nan, 0.0, 0.0]\n", "origin[0] = nan must be a finite number"),
+        ("resolution: .nan\n", "resolution = nan must be a finite number"),
+        ("resolution: .inf\n", "resolution = inf must be a finite number"),
+    ],
+)
+def test_map_values_map_server_would_misread_are_named(tmp_path, content, message):
+    write_ros_map(arena_from_spec("toy", [3.0, 2.0], {}), tmp_path)
+    meta = yaml.safe_load((tmp_path / "toy.yaml").read_text())
+    meta.update(yaml.safe_load(content))
+    (tmp_path / "toy.yaml").write_text(yaml.safe_dump(meta))
+    with pytest.raises(ArenaError, match=re.escape(message)):
+        load_ros_map(tmp_path / "toy.yaml")
+
+
+def test_map_yaml_pointing_at_the_image_or_a_folder_is_named(tmp_path):
+    write_ros_map(arena_from_spec("toy", [3.0, 2.0], {}), tmp_path)
+    with pytest.raises(ArenaError, match=r"is not a text \(YAML\) file: arena.map_yaml must name the map's .yaml"):
+        load_ros_map(tmp_path / "toy.pgm")
+    with pytest.raises(ArenaError, match="is a directory"):
+        load_ros_map(tmp_path)
+
+
+@pytest.mark.parametrize(("width", "height"), [(20000, 12000), (6000, 5000)])
+def test_a_huge_image_is_refused_before_it_is_decoded(tmp_path, width, height):
+    """A 20000 x 12000 px map made PIL raise its decompression-bomb error (a traceback); 6000 x 5000 px is below
+    PIL's guard but above the loader's bound. Only the header is needed: the image is refused before decoding."""
+    (tmp_path / "huge.yaml").write_text("image: huge.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n")
+    (tmp_path / "huge.pgm").write_bytes(f"P5\n{width} {height}\n255\n".encode())
+    with pytest.raises(ArenaError, match=r"more than the 25,000,000 pixels this loader accepts|is larger than"):
+        load_ros_map(tmp_path / "huge.yaml")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import os
 import pickle
 from typing import Any
 
@@ -28,6 +29,10 @@ from tianshou.utils.net.common import Net
 from tianshou.utils.torch_utils import policy_within_training_step
 
 from sim2real.agents.dqn_params import DQNParams
+from sim2real.config.presets import ConfigError
+
+#: bytes per stored transition besides the two observations: action (int64), reward (float64), three flags
+_TRANSITION_OVERHEAD_BYTES = 8 + 8 + 3
 
 
 class DQNAgent:
@@ -113,7 +118,8 @@ def warm_up(params: DQNParams, env: gym.Env) -> None:
     backward) are paid before the runner's clock starts. Leaves every random generator as it found it."""
     np_state = np.random.get_state()
     with torch.random.fork_rng(devices=[]):
-        throwaway = dataclasses.replace(params, learning_starts=1)
+        small = min(params.buffer_size, params.batch_size)  # the throwaway needs no full-size buffer
+        throwaway = dataclasses.replace(params, learning_starts=1, buffer_size=small)
         agent = DQNAgent(throwaway, env.observation_space, env.action_space, seed=0)
         obs = np.zeros(env.observation_space.shape, dtype=np.float32)
         agent.act(obs, explore=True)
@@ -121,10 +127,34 @@ def warm_up(params: DQNParams, env: gym.Env) -> None:
     np.random.set_state(np_state)
 
 
+def check_buffer_memory(params: DQNParams, observation_space: gym.spaces.Box) -> None:
+    """Refuse a replay buffer that would take more than half of this machine's memory (tianshou allocates it
+    whole at the first transition).
+
+    Raises:
+        ConfigError: naming ``algo.buffer_size``, the bytes it needs and the machine's memory.
+    """
+    obs_bytes = int(np.prod(observation_space.shape)) * np.dtype(observation_space.dtype).itemsize
+    needed = params.buffer_size * (2 * obs_bytes + _TRANSITION_OVERHEAD_BYTES)
+    try:
+        memory = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):  # no sysconf (Windows): nothing to compare with
+        return
+    if needed > memory / 2:
+        raise ConfigError(
+            f"algo.buffer_size = {params.buffer_size} transitions would take about {needed / 2**30:.1f} GiB, more "
+            f"than half of this machine's {memory / 2**30:.1f} GiB (the paper's 400 episodes are 4000 transitions)"
+        )
+
+
 def make_agent(params: DQNParams, env: gym.Env, seed: int, *, task: Any = None) -> DQNAgent:
     """The DQN agent for ``env`` (Box observations, Discrete actions); torch and numpy are seeded by the runner.
 
     ``task`` (a task's differentiable model) is not used by a model-free learner.
+
+    Raises:
+        ValueError: the spaces do not suit DQN; ConfigError (a ValueError): the replay buffer would not fit in
+            memory.
     """
     if not isinstance(env.action_space, gym.spaces.Discrete):
         raise ValueError(
@@ -132,5 +162,6 @@ def make_agent(params: DQNParams, env: gym.Env, seed: int, *, task: Any = None) 
         )
     if not isinstance(env.observation_space, gym.spaces.Box):
         raise ValueError(f"DQN needs a Box observation space, the env has {env.observation_space}")
+    check_buffer_memory(params, env.observation_space)
     warm_up(params, env)
     return DQNAgent(params, env.observation_space, env.action_space, seed)

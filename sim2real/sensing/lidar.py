@@ -47,7 +47,7 @@ class LidarSpec:
         }
         for key, ok in checks.items():
             if not ok:
-                raise ValueError(f"lidar.{key} = {getattr(self, key)} is out of range")
+                raise ValueError(f"backend.lidar.{key} = {getattr(self, key)} is out of range")
 
     @property
     def angle_increment(self) -> float:

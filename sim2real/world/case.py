@@ -58,16 +58,25 @@ class Case:
 
 
 def check_case_in_arena(case: Case, arena: Arena, enemy_size: tuple[float, float]) -> None:
-    """Raise :class:`ArenaError` naming the field when the start or an enemy is off the field or in an obstacle."""
+    """Raise :class:`ArenaError` naming the field when the start or an enemy is off the field or in an obstacle,
+    or when two enemies overlap."""
     x, y = case.start
     if not bool(arena.in_field(x, y)):
         raise ArenaError(f"case.start = {list(case.start)} lies outside the field {arena.bounds}")
-    if (name := arena.obstacle_at(x, y)) is not None:
-        raise ArenaError(f"case.start = {list(case.start)} lies inside obstacle {name}")
-    for i, box in enumerate(case.enemy_boxes(enemy_size)):
+    for rect in arena.obstacles:
+        if bool(rect.contains(x, y)):
+            raise ArenaError(f"case.start = {list(case.start)} lies inside obstacle {rect}")
+    boxes = case.enemy_boxes(enemy_size)
+    for i, box in enumerate(boxes):
         where = f"case.enemies[{i}] = {list(case.enemies[i])}"
         if not np.all(arena.in_field(box[:, 0], box[:, 1])):
             raise ArenaError(f"{where}: the enemy's footprint leaves the field {arena.bounds}")
         for rect in arena.obstacles:
             if convex_polygons_overlap(rect.corners(), box):
-                raise ArenaError(f"{where}: the enemy overlaps obstacle {rect.name}")
+                raise ArenaError(f"{where}: the enemy overlaps obstacle {rect}")
+        for j in range(i):
+            if convex_polygons_overlap(boxes[j], box):
+                raise ArenaError(
+                    f"{where}: the enemy overlaps case.enemies[{j}] = {list(case.enemies[j])} "
+                    f"({enemy_size[0]} x {enemy_size[1]} m footprints)"
+                )

@@ -26,8 +26,13 @@ class Rect:
         if not (self.x_max > self.x_min and self.y_max > self.y_min):
             raise ValueError(
                 f"rectangle {self.name or ''} has non-positive size: "
-                f"x {self.x_min}..{self.x_max}, y {self.y_min}..{self.y_max}"
+                f"x {self.x_min:.6g}..{self.x_max:.6g}, y {self.y_min:.6g}..{self.y_max:.6g}"
             )
+
+    def __str__(self) -> str:
+        """``O4 (x 3.5..4.5 m, y 2.375..2.625 m)``: rounded to 1 µm, the name first when there is one."""
+        extent = f"(x {self.x_min:.6g}..{self.x_max:.6g} m, y {self.y_min:.6g}..{self.y_max:.6g} m)"
+        return f"{self.name} {extent}" if self.name else extent
 
     @property
     def centre(self) -> tuple[float, float]:

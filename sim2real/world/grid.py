@@ -22,6 +22,8 @@ Cell = tuple[int, int]
 #: Action index -> (d_row, d_col): 0 east (+x), 1 north (+y), 2 west (-x), 3 south (-y).
 MOVES: tuple[Cell, ...] = ((0, 1), (1, 0), (0, -1), (-1, 0))
 MOVE_NAMES: tuple[str, ...] = ("east", "north", "west", "south")
+#: Most cells a grid may have: set-up (free cells, the oracle's visibility map) costs about 0.1 ms per cell.
+MAX_CELLS = 100_000
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,13 @@ class Grid:
             raise ArenaError(
                 f"arena.cell_size = {self.cell_size} m is larger than the {self.arena.width} x "
                 f"{self.arena.height} m field"
+            )
+        if self.n_rows * self.n_cols > MAX_CELLS:
+            smallest = float(np.sqrt(self.arena.width * self.arena.height / MAX_CELLS))
+            raise ArenaError(
+                f"arena.cell_size = {self.cell_size} m gives {self.n_rows} x {self.n_cols} = "
+                f"{self.n_rows * self.n_cols:,} cells on the {self.arena.width:.6g} x {self.arena.height:.6g} m "
+                f"field; at most {MAX_CELLS:,} are supported (arena.cell_size >= {smallest:.3g} m here)"
             )
         if not self.free.any():
             raise ArenaError(

@@ -9,6 +9,7 @@ into axis-aligned rectangles (runs of equal rows), which become the arena's obst
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -19,29 +20,84 @@ from sim2real.world.arena import Arena, ArenaError
 from sim2real.world.geometry import Rect
 
 _REQUIRED_KEYS = ("image", "resolution", "origin")
+#: Largest image the loader accepts, pixels: a 5 cm map of a 250 m x 250 m site. PIL refuses far larger images
+#: (its decompression-bomb guard) only after reading their header; this bound also keeps the obstacle merge fast.
+MAX_MAP_PIXELS = 25_000_000
+_FLAG_VALUES = {0: False, 1: True, "0": False, "1": True}  # bools compare equal to 0 and 1
 
 
 def _read_map_yaml(path: Path) -> dict:
+    if path.is_dir():
+        raise ArenaError(f"map file {path} is a directory: arena.map_yaml must name the map's .yaml file")
     if not path.is_file():
         raise ArenaError(f"map file {path} does not exist")
     try:
-        meta = yaml.safe_load(path.read_text())
+        meta = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as err:
+        raise ArenaError(
+            f"map file {path} is not a text (YAML) file: arena.map_yaml must name the map's .yaml file, not its image"
+        ) from err
     except yaml.YAMLError as err:
         raise ArenaError(f"map file {path} is not valid YAML: {err}") from err
     if not isinstance(meta, dict):
-        raise ArenaError(f"map file {path} must hold a mapping with keys {_REQUIRED_KEYS}")
+        raise ArenaError(f"map file {path} must hold a mapping with keys {_REQUIRED_KEYS} (is it the map's .yaml?)")
     missing = [k for k in _REQUIRED_KEYS if k not in meta]
     if missing:
         raise ArenaError(f"map file {path} lacks key(s) {missing}")
     return meta
 
 
-def _number(meta: dict, key: str, path: Path, default: float | None = None) -> float:
-    value = meta.get(key, default)
+def _finite(value: object, what: str, path: Path) -> float:
+    """``value`` as a finite float; ``what`` names it in the error (``resolution``, ``origin[0]``)."""
     try:
-        return float(value)
+        number = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError) as err:
-        raise ArenaError(f"map file {path}: {key} = {value!r} is not a number") from err
+        raise ArenaError(f"map file {path}: {what} = {value!r} is not a number") from err
+    if not math.isfinite(number):
+        raise ArenaError(f"map file {path}: {what} = {value!r} must be a finite number")
+    return number
+
+
+def _number(meta: dict, key: str, path: Path, default: float | None = None) -> float:
+    return _finite(meta.get(key, default), key, path)
+
+
+def _flag(meta: dict, key: str, path: Path) -> bool:
+    """map_server's 0/1 flags (``negate``); anything else is refused rather than guessed."""
+    value = meta.get(key, 0)
+    if isinstance(value, int | str) and value in _FLAG_VALUES:
+        return _FLAG_VALUES[value]
+    raise ArenaError(f"map file {path}: {key} = {value!r} must be 0 or 1")
+
+
+def _origin(meta: dict, path: Path) -> tuple[float, float]:
+    origin = meta["origin"]
+    if not isinstance(origin, list | tuple) or len(origin) != 3:
+        raise ArenaError(f"map file {path}: origin = {origin!r} must be [x, y, yaw] (metres, radians)")
+    x, y, yaw = (_finite(v, f"origin[{i}]", path) for i, v in enumerate(origin))
+    if abs(yaw) > 1e-9:
+        raise ArenaError(f"map file {path}: origin yaw = {yaw} is not supported (only 0)")
+    return x, y
+
+
+def _read_pixels(image_path: Path, path: Path) -> np.ndarray:
+    """The image as 8-bit grey levels, refusing images over :data:`MAX_MAP_PIXELS` before decoding them."""
+    try:
+        with Image.open(image_path) as image:
+            width, height = image.size
+            if width * height > MAX_MAP_PIXELS:
+                raise ArenaError(
+                    f"map file {path}: image {image_path} is {width} x {height} px, more than the "
+                    f"{MAX_MAP_PIXELS:,} pixels this loader accepts"
+                )
+            return np.asarray(image.convert("L"))
+    except Image.DecompressionBombError as err:
+        raise ArenaError(
+            f"map file {path}: image {image_path} is larger than the {MAX_MAP_PIXELS:,} pixels this loader accepts "
+            f"({err})"
+        ) from err
+    except (FileNotFoundError, UnidentifiedImageError, OSError) as err:
+        raise ArenaError(f"map file {path}: image {image_path} cannot be read: {err}") from err
 
 
 def occupancy_from_image(pixels: np.ndarray, negate: bool, occupied: float, free: float) -> np.ndarray:
@@ -82,22 +138,16 @@ def load_ros_map(yaml_path: str | Path, name: str | None = None) -> Arena:
     resolution = _number(meta, "resolution", path)
     if resolution <= 0:
         raise ArenaError(f"map file {path}: resolution = {resolution} must be positive (metres per pixel)")
-    origin = meta["origin"]
-    if not isinstance(origin, list | tuple) or len(origin) != 3:
-        raise ArenaError(f"map file {path}: origin = {origin!r} must be [x, y, yaw]")
-    if abs(float(origin[2])) > 1e-9:
-        raise ArenaError(f"map file {path}: origin yaw = {origin[2]} is not supported (only 0)")
+    origin = _origin(meta, path)
+    negate = _flag(meta, "negate", path)
     occupied = _number(meta, "occupied_thresh", path, 0.65)
     free = _number(meta, "free_thresh", path, 0.196)
     if not 0 <= free < occupied <= 1:
         raise ArenaError(f"map file {path}: need 0 <= free_thresh < occupied_thresh <= 1, got {free}, {occupied}")
     image_path = (path.parent / str(meta["image"])).resolve()
-    try:
-        pixels = np.asarray(Image.open(image_path).convert("L"))
-    except (FileNotFoundError, UnidentifiedImageError, OSError) as err:
-        raise ArenaError(f"map file {path}: image {image_path} cannot be read: {err}") from err
-    grid = occupancy_from_image(pixels, bool(int(meta.get("negate", 0))), occupied, free)[::-1]  # rows bottom-up
-    return arena_from_occupancy(grid, resolution, (float(origin[0]), float(origin[1])), name or path.stem, path)
+    pixels = _read_pixels(image_path, path)
+    grid = occupancy_from_image(pixels, negate, occupied, free)[::-1]  # rows bottom-up
+    return arena_from_occupancy(grid, resolution, origin, name or path.stem, path)
 
 
 def arena_from_occupancy(
