@@ -32,3 +32,6 @@ hydra:
     subdir: ${hydra.job.num}_${sim2real.run_name:${algo.name},${task.name},${task.env_id},${case.name},${backend.name}}_s${seed}
   job:
     chdir: false
+  callbacks:
+    run_dir_guard:  # refuses a run or sweep dir that holds runs before Hydra writes into it; reports refused jobs
+      _target_: sim2real.cli.guard.RunDirGuard

@@ -13,9 +13,9 @@ This module is the only place that turns config into objects; everything below t
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
-import shutil
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,14 +23,18 @@ from typing import Any, NoReturn
 
 import gymnasium as gym
 import hydra
+import yaml
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig, OmegaConf
+from hydra.types import RunMode
+from omegaconf import DictConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
 from sim2real.backends.base import RobotUnavailable
-from sim2real.config.presets import ConfigError, build_params
+from sim2real.cli.guard import record_refused_job
+from sim2real.config.presets import ConfigError, build_params, preset
 from sim2real.config.schema import EvalSection, OutputSection, TrainConfig, TrainSection, register_configs
 from sim2real.envs.gym_task import TaskParams, load_model_task, make_task_env, run_labels
+from sim2real.runner.rundir import LOCK_NAME, RunDirInUse, hold_run_dir, recorded_run
 from sim2real.world.arena import ArenaError
 
 log = logging.getLogger("sim2real.train")
@@ -39,6 +43,13 @@ log = logging.getLogger("sim2real.train")
 RESUME_OVERRIDABLE = ("output.", "torch_threads")
 CONFIG_ERROR_EXIT = 2
 ROBOT_UNAVAILABLE_EXIT = 3  # the runner's RunStopped uses the same code when the robot goes away mid-run
+#: seeds go to numpy's legacy generator and tianshou's replay buffer, which take 32-bit seeds
+MAX_SEED = 2**32 - 1
+#: what a fresh run that recorded nothing may leave in its run dir (removed again; nothing else is touched)
+_SETUP_FILES = (
+    ".hydra/config.yaml", ".hydra/hydra.yaml", ".hydra/overrides.yaml", "train.log",
+    "episodes.csv", "steps.csv", "diagnostics.jsonl", ".checkpoint.pt.tmp", LOCK_NAME,
+)  # fmt: skip
 
 
 class RunSetupError(ValueError):
@@ -47,6 +58,31 @@ class RunSetupError(ValueError):
 
 def _container(node: Any) -> dict[str, Any]:
     return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else dict(node)
+
+
+def _mandatory_keys(values: Any, prefix: str) -> list[str]:
+    """Dotted keys that a preset marks ``???`` (must be given)."""
+    if isinstance(values, dict):
+        return [k for name, value in values.items() for k in _mandatory_keys(value, f"{prefix}.{name}")]
+    return [prefix] if values == "???" else []
+
+
+def _check_mandatory(cfg: DictConfig) -> None:
+    """Refuse a selected option whose ``???`` keys were not given: Hydra's merge into the typed schema replaces
+    an unset ``???`` by the schema's default (``arena=rosmap`` without ``arena.map_yaml`` would run on an empty
+    field)."""
+    if not HydraConfig.initialized():
+        return
+    for group, option in HydraConfig.get().runtime.choices.items():
+        if "/" in group or "@" in group or group.startswith("hydra") or option is None:
+            continue
+        try:
+            raw = preset(group, str(option))
+        except ConfigError:  # an option from --config-dir: its schema checks it when the run starts
+            continue
+        for key in _mandatory_keys(raw, group):
+            if OmegaConf.select(cfg, key, default=None, throw_on_missing=False) in (None, "???"):
+                raise ConfigError(f"{key} must be given: {group}={option} needs {key}=<value> on the command line")
 
 
 def validate(cfg: DictConfig) -> dict[str, Any]:
@@ -58,6 +94,7 @@ def validate(cfg: DictConfig) -> dict[str, Any]:
     from sim2real.agents.registry import params_class
 
     try:
+        _check_mandatory(cfg)
         sections = {
             "train": build_params(TrainSection, _container(cfg.train), "train"),
             "eval": build_params(EvalSection, _container(cfg.eval), "eval"),
@@ -66,6 +103,8 @@ def validate(cfg: DictConfig) -> dict[str, Any]:
         }
         if int(cfg.torch_threads) < 1:
             raise ConfigError(f"torch_threads = {cfg.torch_threads} must be at least 1")
+        if not 0 <= int(cfg.seed) <= MAX_SEED:
+            raise ConfigError(f"seed = {cfg.seed} must lie in 0..{MAX_SEED} (numpy and tianshou take 32-bit seeds)")
         algo = _container(cfg.algo)
         sections["algo"] = build_params(params_class(str(algo.get("name"))), algo, "algo")
     except KeyError as err:
@@ -114,7 +153,11 @@ def build_run(cfg: DictConfig, run_dir: Path):
     torch.set_num_threads(int(cfg.torch_threads))
     seed = int(cfg.seed)
     seed_everything(seed)  # in every job: joblib's loky workers are reused across jobs
-    agent = _build_agent(sections["algo"], env, seed, task)
+    try:  # some values only the built env can check (the spaces, the replay buffer's memory)
+        agent = _build_agent(sections["algo"], env, seed, task)
+    except RunSetupError:
+        env.close()  # a robot's connection too
+        raise
     case, backend = run_labels(task=task.name, env_id=task.env_id, case=cfg.case.name, backend=cfg.backend.name)
     spec = RunSpec(
         run_dir=run_dir,
@@ -145,18 +188,35 @@ def _optional(value: float | None) -> float:
 
 
 def run(cfg: DictConfig, run_dir: Path, resume: bool) -> int:
-    """Validate, build, train and test; returns the process exit code."""
-    from sim2real.runner.run import RunStopped, run_training
+    """Validate, build, train and test, holding the run dir's lock throughout; returns the process exit code.
 
-    spec, env, agent = build_run(cfg, run_dir)
-    log.info("%s run in %s", "continuing the" if resume else "starting a", run_dir)
-    try:
-        run_training(spec, env, agent, resume=resume)
-    except RunStopped as err:
-        log.error("%s", err)
-        return err.exit_code
-    finally:
-        env.close()
+    Raises:
+        RunDirInUse, RunExists, CannotResume: refused before anything was changed.
+        RunSetupError, RobotUnavailable: while setting up (nothing recorded yet).
+    """
+    from sim2real.runner.run import RunExists, RunStopped, run_training
+
+    with hold_run_dir(run_dir):
+        if not resume and (held := recorded_run(run_dir)):  # before connecting to any robot
+            raise RunExists(f"{run_dir} already holds a run ({held}); continue it with resume={run_dir}")
+        spec, env, agent = build_run(cfg, run_dir)
+        if not resume:  # a resumed run says so once its checks have passed (sim2real.runner.run)
+            log.info("starting a run in %s", run_dir)
+        try:
+            run_training(spec, env, agent, resume=resume)
+        except RunStopped as err:
+            if resume or err.episodes_kept:
+                log.error("%s", err)
+                return err.exit_code
+            _discard_run_dir(run_dir)
+            print(
+                f"sim2real-train: {err.reason}; no episode had finished, so nothing was recorded and the run dir "
+                "was removed. Start the run again once that is fixed",
+                file=sys.stderr,
+            )
+            return err.exit_code
+        finally:
+            env.close()
     log.info("finished: %s", _summary(run_dir / "episodes.csv"))
     return 0
 
@@ -174,33 +234,71 @@ def _summary(episodes_csv: Path) -> str:
 
 
 def _discard_run_dir(run_dir: Path) -> None:
-    """Remove a run dir that holds nothing but Hydra's own files (a run stopped by a config error)."""
-    leftovers = [p for p in run_dir.iterdir() if p.name != ".hydra" and p.suffix != ".log"]
-    if not leftovers:
-        shutil.rmtree(run_dir, ignore_errors=True)
+    """Remove what a fresh run wrote before it recorded anything (a config error, a robot unavailable before the
+    first episode finished). Only the files such a run writes are removed, and only while it recorded nothing."""
+    if recorded_run(run_dir):
+        return
+    for name in _SETUP_FILES:
+        (run_dir / name).unlink(missing_ok=True)
+    for folder in (run_dir / ".hydra", run_dir):
+        with contextlib.suppress(OSError):  # something else is in it: leave it
+            folder.rmdir()
 
 
 def _robot_unavailable(err: RobotUnavailable, run_dir: Path | None) -> int:
-    then = f"; then: sim2real-train resume={run_dir}" if run_dir else "; nothing was written"
+    then = f"; then: sim2real-train resume={run_dir}" if run_dir else "; nothing was recorded"
     print(f"sim2real-train: the robot is unavailable (while setting up): {err}{then}", file=sys.stderr)
     return ROBOT_UNAVAILABLE_EXIT
 
 
-def _fail(message: str) -> NoReturn:
-    print(f"sim2real-train: configuration error: {message}", file=sys.stderr)
+def _fail(message: str, kind: str = "configuration error") -> NoReturn:
+    print(f"sim2real-train: {kind}: {message}", file=sys.stderr)
     sys.exit(CONFIG_ERROR_EXIT)
+
+
+def _absolute_map_path(cfg: DictConfig, run_dir: Path) -> None:
+    """Store a relative ``arena.map_yaml`` as an absolute path (in ``cfg`` and ``.hydra/config.yaml``), so that
+    resuming or plotting from another directory finds the map."""
+    map_yaml = OmegaConf.select(cfg, "arena.map_yaml", throw_on_missing=False)
+    if not isinstance(map_yaml, str) or map_yaml in ("", "???") or os.path.isabs(os.path.expanduser(map_yaml)):
+        return
+    absolute = os.path.abspath(os.path.expanduser(map_yaml))
+    with open_dict(cfg):
+        cfg.arena.map_yaml = absolute
+    saved = run_dir / ".hydra" / "config.yaml"
+    if saved.is_file():
+        stored = OmegaConf.load(saved)
+        OmegaConf.update(stored, "arena.map_yaml", absolute, force_add=True)
+        OmegaConf.save(stored, saved)
+
+
+def _refuse_job(message: str, run_dir: Path) -> None:
+    """One job of a ``-m`` sweep cannot run: report it, leave nothing behind, let the other jobs run."""
+    hydra_cfg = HydraConfig.get()
+    where = f"job {hydra_cfg.job.num} ({' '.join(hydra_cfg.overrides.task)})"
+    print(f"sim2real-train: configuration error: {where}: {message}; the other jobs run", file=sys.stderr)
+    record_refused_job(Path(hydra_cfg.sweep.dir), int(hydra_cfg.job.num), f"{where}: {message}")
 
 
 @hydra.main(version_base="1.3", config_path="pkg://sim2real.conf", config_name="config")
 def _hydra_main(cfg: DictConfig) -> None:
+    from sim2real.runner.run import CannotResume, RunExists
+
     run_dir = Path(HydraConfig.get().runtime.output_dir)
-    if cfg.resume is not None:
-        _discard_run_dir(run_dir)
-        _fail("resume=<run dir> takes no other overrides and no -m; run: sim2real-train resume=<run dir>")
+    multirun = HydraConfig.get().mode == RunMode.MULTIRUN
     try:
+        if cfg.resume is not None:
+            raise RunSetupError("resume=<run dir> takes no other overrides and no -m: sim2real-train resume=<run dir>")
+        _absolute_map_path(cfg, run_dir)
         code = run(cfg, run_dir, resume=False)
+    except (RunDirInUse, RunExists, CannotResume) as err:  # another run's dir: touch nothing
+        if multirun:
+            return _refuse_job(str(err), run_dir)
+        _fail(str(err), "refused")
     except RunSetupError as err:
         _discard_run_dir(run_dir)
+        if multirun:
+            return _refuse_job(str(err), run_dir)
         _fail(str(err))
     except RobotUnavailable as err:  # while connecting, before the first episode
         _discard_run_dir(run_dir)
@@ -214,31 +312,45 @@ def _resume_target(args: Sequence[str]) -> str | None:
     return values[-1] if values and values[-1] not in ("", "null") else None
 
 
+def _load_saved_config(config_file: Path, extra: list[str]) -> DictConfig:
+    """The run's own config (the schema supplies keys an older run's config lacks), with ``extra`` overrides."""
+    run_dir = config_file.parent.parent
+    try:
+        loaded = OmegaConf.load(config_file)
+        if not isinstance(loaded, DictConfig):
+            raise ValueError(f"it holds a {type(loaded).__name__}, not a mapping of config sections")
+        saved = OmegaConf.merge(OmegaConf.structured(TrainConfig), loaded)
+        return OmegaConf.merge(saved, OmegaConf.from_dotlist(extra))  # type: ignore[return-value]
+    except (OmegaConfBaseException, yaml.YAMLError, UnicodeDecodeError, ValueError, TypeError) as err:
+        _fail(f"resume={run_dir}: {config_file} is not a readable sim2real config: {str(err).splitlines()[0]}")
+
+
 def resume_run(run_dir: Path, overrides: Sequence[str]) -> int:
     """Continue the run in ``run_dir`` with its own saved config (``.hydra/config.yaml``)."""
+    from sim2real.runner.run import CannotResume
+
     config_file = run_dir / ".hydra" / "config.yaml"
     if not config_file.is_file():
         _fail(f"resume={run_dir}: {config_file} does not exist (is it a sim2real-train run dir?)")
     extra = [o for o in overrides if not o.startswith("resume=")]
     if bad := [o for o in extra if not o.startswith(RESUME_OVERRIDABLE)]:
         _fail(f"resume={run_dir} keeps the run's own config; only {list(RESUME_OVERRIDABLE)} may change, not {bad}")
-    try:  # the schema supplies keys that an older run's config lacks
-        saved = OmegaConf.merge(OmegaConf.structured(TrainConfig), OmegaConf.load(config_file))
-        cfg = OmegaConf.merge(saved, OmegaConf.from_dotlist(extra))
-    except OmegaConfBaseException as err:
-        _fail(f"resume={run_dir}: {config_file}: {str(err).splitlines()[0]}")
-    logging.basicConfig(
-        level=logging.INFO,
-        format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s",
-        handlers=[logging.StreamHandler(sys.stdout), logging.FileHandler(run_dir / "train.log")],
-    )
     try:
-        return run(cfg, run_dir, resume=True)
+        with hold_run_dir(run_dir):  # before anything is read or written: a second process is refused here
+            cfg = _load_saved_config(config_file, extra)
+            logging.basicConfig(
+                level=logging.INFO,
+                format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s",
+                # delay: train.log is opened at the first record, so a refused resume leaves it as it was
+                handlers=[logging.StreamHandler(sys.stdout), logging.FileHandler(run_dir / "train.log", delay=True)],
+            )
+            return run(cfg, run_dir, resume=True)
+    except (RunDirInUse, CannotResume) as err:
+        _fail(f"resume={run_dir}: {err}", "refused")
     except RunSetupError as err:
         _fail(str(err))
     except RobotUnavailable as err:
         return _robot_unavailable(err, run_dir)
-    return CONFIG_ERROR_EXIT
 
 
 def main() -> None:

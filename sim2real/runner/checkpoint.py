@@ -21,6 +21,11 @@ import numpy as np
 
 CHECKPOINT_NAME = "checkpoint.pt"
 FORMAT_VERSION = 1
+_PAYLOAD_KEYS = ("format", "position", "agent", "rng")
+
+
+class CheckpointError(RuntimeError):
+    """A checkpoint that cannot be used (unreadable, truncated, not a sim2real checkpoint, another run's)."""
 
 
 @dataclass
@@ -81,13 +86,25 @@ def restore_rng(env: gym.Env, state: dict[str, Any]) -> None:
     env.unwrapped.np_random = generator
 
 
-def save_checkpoint(run_dir: Path, position: RunPosition, agent_state: dict[str, Any], rng: dict[str, Any]) -> Path:
-    """Write the checkpoint atomically (temporary file, fsync, rename); returns its path."""
+def save_checkpoint(
+    run_dir: Path,
+    position: RunPosition,
+    agent_state: dict[str, Any],
+    rng: dict[str, Any],
+    labels: dict[str, Any] | None = None,
+) -> Path:
+    """Write the checkpoint atomically (temporary file, fsync, rename); returns its path.
+
+    ``labels`` (algo, case, backend, seed) identify the run, so that a checkpoint copied into another run's
+    directory is refused on resume.
+    """
     path = Path(run_dir) / CHECKPOINT_NAME
     tmp = path.with_name(f".{CHECKPOINT_NAME}.tmp")  # hidden: not matched by checkpoint* globs
     import torch
 
     payload = {"format": FORMAT_VERSION, "position": asdict(position), "agent": agent_state, "rng": rng}
+    if labels is not None:
+        payload["labels"] = dict(labels)
     with tmp.open("wb") as file:
         torch.save(payload, file)
         file.flush()
@@ -97,14 +114,32 @@ def save_checkpoint(run_dir: Path, position: RunPosition, agent_state: dict[str,
 
 
 def load_checkpoint(run_dir: Path) -> dict[str, Any] | None:
-    """The checkpoint of ``run_dir`` (``position`` as a :class:`RunPosition`), or None when there is none yet."""
+    """The checkpoint of ``run_dir`` (``position`` as a :class:`RunPosition`), or None when there is none yet.
+
+    Raises:
+        CheckpointError: the file exists but is empty, truncated, garbage, of another format or not a sim2real
+            checkpoint; the message names the file.
+    """
     path = Path(run_dir) / CHECKPOINT_NAME
     if not path.is_file():
         return None
     import torch
 
-    payload = torch.load(path, map_location="cpu", weights_only=False)  # written by save_checkpoint for this run
+    try:  # torch.load reports a damaged file in many ways (EOFError, UnpicklingError, RuntimeError, ...)
+        payload = torch.load(path, map_location="cpu", weights_only=False)  # written by save_checkpoint
+    except Exception as err:
+        detail = f"{type(err).__name__}: {str(err).splitlines()[0]}" if str(err) else type(err).__name__
+        raise CheckpointError(
+            f"{path} cannot be read ({path.stat().st_size} bytes, {detail}): it is empty, truncated or not a "
+            "sim2real checkpoint"
+        ) from err
+    if not isinstance(payload, dict) or any(key not in payload for key in _PAYLOAD_KEYS):
+        keys = sorted(payload) if isinstance(payload, dict) else type(payload).__name__
+        raise CheckpointError(f"{path} is not a sim2real checkpoint (it holds {keys}, not {list(_PAYLOAD_KEYS)})")
     if payload.get("format") != FORMAT_VERSION:
-        raise RuntimeError(f"{path}: checkpoint format {payload.get('format')} is not {FORMAT_VERSION}")
-    payload["position"] = RunPosition(**payload["position"])
+        raise CheckpointError(f"{path}: checkpoint format {payload.get('format')} is not {FORMAT_VERSION}")
+    try:
+        payload["position"] = RunPosition(**payload["position"])
+    except TypeError as err:
+        raise CheckpointError(f"{path}: its run position is not readable ({err})") from err
     return payload

@@ -53,13 +53,17 @@ class CsvTable(_AppendedFile):
         self.columns = tuple(columns)
         if resume_bytes is None:
             self._file = self.path.open("w", newline="", encoding="utf-8")
-            self._writer = csv.DictWriter(self._file, fieldnames=self.columns, extrasaction="raise")
+            self._writer = self._dict_writer()
             self._writer.writeheader()
             self._file.flush()
         else:
             truncate_file(self.path, resume_bytes)
             self._file = self.path.open("a", newline="", encoding="utf-8")
-            self._writer = csv.DictWriter(self._file, fieldnames=self.columns, extrasaction="raise")
+            self._writer = self._dict_writer()
+
+    def _dict_writer(self) -> csv.DictWriter:
+        # lineterminator "\n": the csv module's default is "\r\n", which most tools show as a stray "\r"
+        return csv.DictWriter(self._file, fieldnames=self.columns, extrasaction="raise", lineterminator="\n")
 
     def write(self, row: Mapping[str, Any]) -> None:
         """Append one row (keys must match the columns) and flush it to the OS."""
