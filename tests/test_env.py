@@ -83,3 +83,31 @@ def test_invalid_action_is_rejected():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="not in Discrete"):
         env.step(4)
+
+
+def test_every_move_names_its_outcome_and_a_refused_move_costs_refused_move_s():
+    from sim2real.config.presets import preset
+
+    env = ArenaEnv(case="1v1", backend="sim")
+    env.reset(seed=0)
+    outcomes = [env.step(a)[4]["outcome"] for a in (3, 2, 0, 0, 0)]  # south, west: off the field; east x3
+    assert outcomes == ["off_field", "off_field", "reached", "reached", "blocked"]  # the third east hits O1
+    _, _, _, _, info = env.step(0)
+    assert info["robot_s"] == pytest.approx(6.0)  # null: planning_s + settle_s, the time model's default
+    cheap = ArenaEnv(case="1v1", backend={**preset("backend", "sim"), "refused_move_s": 0.1})
+    cheap.reset(seed=0)
+    _, _, _, _, info = cheap.step(3)
+    assert (info["outcome"], info["robot_s"]) == ("off_field", pytest.approx(0.1))  # what backend=ros measures
+
+
+def test_navigation_failures_are_outcome_nav_failed():
+    env = ArenaEnv(case="1v1", backend="twin")
+    env.reset(seed=3)
+    seen = set()
+    for t in range(300):
+        if t % 10 == 0:
+            env.reset()
+        _, _, _, _, info = env.step([1, 3][t % 2])
+        seen.add((info["outcome"], info["reached"]))
+    assert ("nav_failed", False) in seen  # after one, the next south move may leave the field
+    assert seen <= {("reached", True), ("nav_failed", False), ("off_field", False)}

@@ -65,6 +65,10 @@ def test_columns_add_up(tmp_path):
     # twin: 1 m moves at 0.25 m/s + 2 s planning + 4 s settling = 10 s robot clock, real time, jittered
     assert 5 < steps["exec_s"].median() < 15
     assert steps["true_visible"].between(0, 2).all() and steps["detected"].between(0, 3).all()
+    assert ((steps["outcome"] == "reached") == (steps["reached"] == 1)).all()  # why a move failed, next to reached
+    assert set(steps["outcome"]) <= {"reached", "blocked", "off_field", "nav_failed"}
+    assert list(steps.columns).index("outcome") == list(steps.columns).index("reached") + 1
+    assert b"\r" not in (tmp_path / "run" / "steps.csv").read_bytes()  # plain \n line ends
     diagnostics = pd.read_json(tmp_path / "run" / "diagnostics.jsonl", lines=True)
     assert list(diagnostics["episode"]) == [0, 1, 2, 3] and set(diagnostics["phase"]) == {"train"}
     assert (diagnostics["loss"] > 0).all()  # DQN's mean TD loss of each episode

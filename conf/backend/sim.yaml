@@ -10,6 +10,7 @@ planning_s: 2.0               # robot-clock s per move
 speed_mps: 0.25               # m/s along the path
 settle_s: 4.0                 # s to stop, settle and scan
 time_jitter: 0.0
+refused_move_s: null          # robot-clock s of a refused move (blocked / off the field); null: planning_s + settle_s
 lidar:
   beams: 360
   fov_deg: 360.0

@@ -11,6 +11,7 @@ planning_s: 2.0
 speed_mps: 0.25
 settle_s: 4.0
 time_jitter: 0.15
+refused_move_s: null          # robot-clock s of a refused move (blocked / off the field); null: planning_s + settle_s
 lidar:
   beams: 360
   fov_deg: 360.0

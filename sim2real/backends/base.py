@@ -3,9 +3,19 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Literal, Protocol, get_args
 
 from sim2real.sensing.scan import Pose2D, Scan
+
+#: Why an iteration ended as it did (steps.csv ``outcome``):
+#: ``reached`` the goal cell; the robot stayed because the goal was ``blocked`` (obstacle or enemy cell),
+#: ``off_field`` (outside the field or grid) or ``refused`` (real robot: farther than
+#: ``backend.max_goal_distance_m`` from its estimate); ``nav_failed``: the simulators' modelled navigation
+#: failure; real robot: the navigation stack ``aborted`` the goal (aborted, rejected, preempted, lost, or the bridge
+#: refused it), it did not finish within ``backend.goal_timeout_s`` (``timeout``, cancelled), or the rosbridge
+#: connection dropped during the move (``disconnected``; reconnected, goal cancelled).
+Outcome = Literal["reached", "blocked", "off_field", "refused", "nav_failed", "aborted", "timeout", "disconnected"]
+OUTCOMES: tuple[str, ...] = get_args(Outcome)
 
 
 @dataclass(frozen=True)
@@ -20,6 +30,7 @@ class MoveOutcome:
         message: why not, when it did not (empty otherwise).
         true_pose: ground-truth pose, map frame (simulators only; None on a real robot).
         true_visible: ground-truth number of enemies the LiDAR sees (simulators only; None on a real robot).
+        outcome: why the iteration ended so (:data:`Outcome`); ``reached`` exactly when ``reached`` is True.
     """
 
     scan: Scan
@@ -29,6 +40,16 @@ class MoveOutcome:
     message: str = ""
     true_pose: Pose2D | None = None
     true_visible: int | None = None
+    outcome: Outcome = "reached"
+
+    def __post_init__(self) -> None:
+        if self.outcome not in OUTCOMES:
+            raise ValueError(f"MoveOutcome.outcome = {self.outcome!r} must be one of {list(OUTCOMES)}")
+        if self.reached != (self.outcome == "reached"):
+            raise ValueError(
+                f"MoveOutcome(reached={self.reached}, outcome={self.outcome!r}): outcome is 'reached' exactly when "
+                "the robot reached the goal; a failed move names why"
+            )
 
 
 class Backend(Protocol):

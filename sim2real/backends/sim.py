@@ -1,8 +1,10 @@
 """The built-in simulator backend: grid navigation, localisation noise, navigation failures, simulated LiDAR.
 
 Time model (robot clock): an iteration costs ``planning_s`` + path length / ``speed_mps`` + ``settle_s``, times a
-random factor (1 + ``time_jitter`` x N(0, 1)), floored at planning + settling. Execution wall time is the robot
-clock divided by ``real_time_factor`` (the paper's Gazebo: 2.4; the real robot: 1).
+random factor (1 + ``time_jitter`` x N(0, 1)), floored at planning + settling. A refused move (goal cell blocked
+or off the field: the robot stays) costs ``refused_move_s`` times the same factor, or planning + settling when
+that is null. Execution wall time is the robot clock divided by ``real_time_factor`` (the paper's Gazebo: 2.4;
+the real robot: 1).
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim2real.backends.base import MoveOutcome
+from sim2real.backends.base import MoveOutcome, Outcome
 from sim2real.sensing.lidar import LidarSpec, simulate_scan
 from sim2real.sensing.scan import Pose2D
 from sim2real.world.arena import Arena
@@ -35,6 +37,9 @@ class SimParams:
         speed_mps: average speed along the path, metres per second.
         settle_s: robot-clock seconds to stop, settle and take a scan.
         time_jitter: relative standard deviation of an iteration's duration.
+        refused_move_s: robot-clock seconds of a refused move (goal cell blocked or off the field); null =
+            planning_s + settle_s (the planner is asked and fails, the robot settles and scans: 6 s). The real-robot
+            backend refuses such goals itself and only reads fresh sensor data (about 0.1 s): set 0.1 to compare.
         lidar: the simulated LiDAR.
     """
 
@@ -49,6 +54,7 @@ class SimParams:
     speed_mps: float = 0.25
     settle_s: float = 4.0
     time_jitter: float = 0.0
+    refused_move_s: float | None = None
     lidar: LidarSpec = field(default_factory=LidarSpec)
 
     def __post_init__(self) -> None:
@@ -68,6 +74,8 @@ class SimParams:
         ):
             if getattr(self, key) < 0:
                 raise ValueError(f"backend.{key} = {getattr(self, key)} must not be negative")
+        if self.refused_move_s is not None and not self.refused_move_s >= 0:
+            raise ValueError(f"backend.refused_move_s = {self.refused_move_s} must be null or not negative")
 
 
 def visible_enemies(beam_hits: np.ndarray, n_static: int, n_enemies: int, min_points: int) -> int:
@@ -110,7 +118,7 @@ class SimBackend:
         if seed is not None:
             self.rng = np.random.default_rng(seed)
         self.true_pose = start
-        return self._sense(robot_s=0.0, reached=True, message="")
+        return self._sense(robot_s=0.0, message="", outcome="reached")
 
     def move_to(self, goal: Pose2D) -> MoveOutcome:
         p = self.params
@@ -119,14 +127,16 @@ class SimBackend:
         one_move = abs(here[0] - target[0]) + abs(here[1] - target[1]) == 1
         path = [here, target] if one_move and self.grid.is_free(target) else self.grid.shortest_path(here, target)
         if path is None:
-            why = "outside the field" if not self.grid.in_grid(target) else "blocked"
-            return self._sense(self._duration(0.0), False, f"goal cell {target} is {why}; the robot stays")
+            outcome: Outcome = "off_field" if not self.grid.in_grid(target) else "blocked"
+            why = "outside the field" if outcome == "off_field" else "blocked"
+            return self._sense(self._refused_duration(), f"goal cell {target} is {why}; the robot stays", outcome)
         length = (len(path) - 1) * self.grid.cell_size
         if length > 0 and p.nav_failure_prob > 0 and self.rng.random() < p.nav_failure_prob:
             self.true_pose = self._stop_near(here)
-            return self._sense(self._duration(0.5 * length), False, "navigation failed; the robot is back in its cell")
+            why = "navigation failed; the robot is back in its cell"
+            return self._sense(self._duration(0.5 * length), why, "nav_failed")
         self.true_pose = self._stop_near(target, goal.yaw)
-        return self._sense(self._duration(length), True, "")
+        return self._sense(self._duration(length), "", "reached")
 
     def close(self) -> None:
         pass
@@ -142,7 +152,15 @@ class SimBackend:
         factor = 1.0 + p.time_jitter * self.rng.standard_normal() if p.time_jitter > 0 else 1.0
         return float(max(p.planning_s + p.settle_s, base * factor))
 
-    def _sense(self, robot_s: float, reached: bool, message: str) -> MoveOutcome:
+    def _refused_duration(self) -> float:
+        """Robot-clock seconds of a refused move: ``refused_move_s`` (null: planning + settling) times the jitter."""
+        p = self.params
+        if p.refused_move_s is None:
+            return self._duration(0.0)
+        factor = 1.0 + p.time_jitter * self.rng.standard_normal() if p.time_jitter > 0 else 1.0  # same draws
+        return float(max(0.0, p.refused_move_s * factor))
+
+    def _sense(self, robot_s: float, message: str, outcome: Outcome) -> MoveOutcome:
         p = self.params
         scan, hits = simulate_scan(p.lidar, self.true_pose, self.scene, self.rng)
         ex, ey = p.localisation_noise * self.rng.standard_normal(2)
@@ -150,4 +168,4 @@ class SimBackend:
         truth = self.true_pose
         estimate = Pose2D(truth.x + ex, truth.y + ey, truth.yaw + eyaw)
         visible = visible_enemies(hits, self._n_static, self.n_enemies, self.min_points)
-        return MoveOutcome(scan, estimate, robot_s, reached, message, truth, visible)
+        return MoveOutcome(scan, estimate, robot_s, outcome == "reached", message, truth, visible, outcome)

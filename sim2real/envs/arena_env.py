@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -18,9 +19,10 @@ from sim2real.sensing.scan import Pose2D
 from sim2real.world.arena import ArenaError
 from sim2real.world.build import ArenaParams, World, make_world, world_params
 from sim2real.world.case import Case
-from sim2real.world.grid import MOVES
+from sim2real.world.grid import MOVE_NAMES, MOVES
 
 PAD = -1.0  #: value of an empty enemy slot in the observation
+LOG = logging.getLogger("sim2real.env")
 
 
 class ArenaEnv(gym.Env):
@@ -47,7 +49,9 @@ class ArenaEnv(gym.Env):
     ``est_x``, ``est_y``, ``detected`` (observation indices 0, 1 and N_E, for the runner's steps.csv), ``true_x``,
     ``true_y`` (ground truth, NaN on a real robot), ``true_visible`` (-1 when unknown), ``robot_s``
     (robot-clock seconds of the iteration), ``exec_s`` (= robot_s / real_time_factor, or measured), ``reached``,
-    ``message``, ``cell`` (row, col of the commanded cell).
+    ``message``, ``outcome`` (why: reached, blocked, off_field, refused, nav_failed, aborted, timeout,
+    disconnected; :data:`sim2real.backends.base.Outcome`), ``cell`` (row, col of the commanded cell).
+    Failed moves are logged (logger ``sim2real.env``): at INFO on a real robot, at DEBUG on the simulators.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
@@ -124,6 +128,10 @@ class ArenaEnv(gym.Env):
         outcome = self.backend.move_to(Pose2D(gx, gy, 0.0))
         if outcome.reached:
             self._cell = goal_cell
+        else:
+            level = logging.INFO if self.backend.measures_time else logging.DEBUG
+            LOG.log(level, "iteration %d, move %s to cell %s: %s (%s)", self._t, MOVE_NAMES[int(action)], goal_cell,
+                    outcome.outcome, outcome.message)  # fmt: skip
         self._t += 1
         obs, n_detected, info = self._observe(outcome)
         reward = float(n_detected == self.target)
@@ -158,6 +166,7 @@ class ArenaEnv(gym.Env):
             "exec_s": float(outcome.robot_s / self.backend.real_time_factor),
             "reached": bool(outcome.reached),
             "message": outcome.message,
+            "outcome": outcome.outcome,
             "cell": self._cell,
         }
         return obs, n_detected, info

@@ -113,6 +113,8 @@ def _steps_of(world, visible, actions, phase: str, episode: int, rtf: float, rng
     cell = world.grid.cell_of(*world.case.start)
     rows = []
     for t, action in enumerate(actions):
+        target = world.grid.neighbour(cell, action)
+        outcome = "reached" if world.grid.is_free(target) else "blocked" if world.grid.in_grid(target) else "off_field"
         cell = world.grid.next_cell(cell, action)
         x, y = world.grid.centre(cell)
         seen = int(visible[cell])
@@ -120,7 +122,8 @@ def _steps_of(world, visible, actions, phase: str, episode: int, rtf: float, rng
         rows.append(
             dict(
                 episode=episode, phase=phase, t=t, action=action, est_x=est_x, est_y=est_y, true_x=x, true_y=y,
-                detected=seen, true_visible=seen, reward=float(seen == world.case.target), reached=1, exec_s=10.0 / rtf,
+                detected=seen, true_visible=seen, reward=float(seen == world.case.target),
+                reached=int(outcome == "reached"), outcome=outcome, exec_s=10.0 / rtf,
             )
         )  # fmt: skip
     return rows
@@ -136,6 +139,6 @@ def _episode_row(spec: FakeRunSpec, phase, index, reward, optimum, compute_s, ex
 
 def _write_csv(path: Path, columns: tuple[str, ...], rows: list[dict]) -> None:
     with path.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(columns))
+        writer = csv.DictWriter(handle, fieldnames=list(columns), lineterminator="\n")
         writer.writeheader()
         writer.writerows(rows)

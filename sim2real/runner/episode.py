@@ -58,6 +58,7 @@ def step_row(t: int, action: int | np.ndarray, reward: float, info: Mapping[str,
         "true_visible": int(info.get("true_visible", -1)),
         "reward": float(reward),
         "reached": bool(info.get("reached", True)),
+        "outcome": str(info.get("outcome", "")),
         "exec_s": float(info.get("exec_s", 0.0)),
     }
 

@@ -7,7 +7,7 @@ EPISODE_COLUMNS: tuple[str, ...] = (
     "reward",  # episodic reward: sum of the iteration rewards
     "optimal_reward",  # the oracle's optimum for this case (noise-free simulator)
     "n_iterations",  # iterations in the episode
-    "failed_moves",  # iterations whose goal was blocked, aborted or timed out
+    "failed_moves",  # iterations whose move did not reach its goal (steps.csv outcome other than reached)
     "compute_s",  # s, measured learning + decision time of the episode
     "exec_s",  # s, execution time (simulators: modelled robot clock / real_time_factor; robots: measured)
     "reset_s",  # s, bringing the robot back to the start (not part of exec_s)
@@ -32,5 +32,6 @@ STEP_COLUMNS: tuple[str, ...] = (
     "true_visible",  # ground-truth visible enemies (-1 on a real robot)
     "reward",
     "reached",  # 1 if the robot reached the goal cell
+    "outcome",  # why: reached, blocked, off_field, refused, nav_failed, aborted, timeout, disconnected
     "exec_s",  # s, execution time of this iteration
 )
