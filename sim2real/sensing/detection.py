@@ -2,7 +2,10 @@
 
 Scan points go to the map frame through the robot's *estimated* pose; neighbouring points are grouped where
 their gap is small; each group becomes a circle (obstacle_detector's rule: radius 0.577 x the group's chord; the
-centre behind the chord, away from the sensor, by an object's half depth less the group's bulge). Circles whose
+centre behind the chord, away from the sensor, by an object's half depth less the group's bulge). The radius is
+at least the group's reach (its farthest point from the chord's midpoint): a face or a corner of a box reaches
+half its chord, but a group that runs around the robot (the room seen without a gap, or with one) has a short
+chord and would otherwise be taken for a small enemy. Circles whose
 centre lies outside the field, inside a known obstacle or wall grown by a margin, or that are too large, are
 known structure. What remains are enemies. The function takes a plain scan and pose, never simulator internals,
 so real scans go through the same code.
@@ -10,7 +13,7 @@ so real scans go through the same code.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -31,7 +34,8 @@ class DetectionParams:
         radius_factor: circle radius as a multiple of the group's chord (0.577 in obstacle_detector).
         half_depth: how far behind a flat face the centre of an object lies, metres (an enemy box: 0.225-0.30);
             behind a corner seen from outside (two faces) the centre lies on the chord.
-        max_radius: circles larger than this are walls, metres (an enemy face gives 0.35, its diagonal 0.43).
+        max_radius: circles larger than this are walls, metres (an enemy face gives 0.35, its diagonal 0.43);
+            inf keeps circles of any size.
         obstacle_margin: known obstacles are grown by this before the inside test, metres.
         wall_margin: centres closer than this to the perimeter wall are the wall, metres.
         merge_distance: circles whose centres are closer than this are one enemy, metres.
@@ -42,7 +46,7 @@ class DetectionParams:
     gap_factor: float = 3.0
     radius_factor: float = 0.577
     half_depth: float = 0.26
-    max_radius: float = 0.55
+    max_radius: float = field(default=0.55, metadata={"allow_inf": True})  # may be inf (config.presets.ALLOW_INF)
     obstacle_margin: float = 0.15
     wall_margin: float = 0.15
     merge_distance: float = 0.45
@@ -127,8 +131,10 @@ def fit_circles(
     bulge = -np.sum((points - first[group]) * normal[group], axis=1)
     sagitta = np.maximum(np.maximum.reduceat(bulge, starts), 0.0)
     depth = np.maximum(params.half_depth - sagitta, 0.0)
-    centres = 0.5 * (first + last) + depth[:, None] * normal
-    radii = params.radius_factor * np.hypot(chord[:, 0], chord[:, 1])
+    middle = 0.5 * (first + last)
+    centres = middle + depth[:, None] * normal
+    reach = np.maximum.reduceat(np.hypot(*(points - middle[group]).T), starts)
+    radii = np.maximum(params.radius_factor * np.hypot(chord[:, 0], chord[:, 1]), reach)
     keep = sizes >= params.min_points
     return centres[keep], radii[keep]
 
