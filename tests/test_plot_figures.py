@@ -133,6 +133,13 @@ def test_cli_exit_codes_and_formats(study: Path, tmp_path: Path, capsys: pytest.
     with pytest.raises(SystemExit) as stop:
         main([str(tmp_path / "missing")])
     assert stop.value.code == 2
+    (tmp_path / "a_file").write_text("")
+    for out, why in ((tmp_path / "a_file", "is a file, not a folder"), (Path("/proc/sim2real-plots"), "cannot be")):
+        with pytest.raises(SystemExit) as stop:
+            main([str(study), "--out", str(out)])
+        assert stop.value.code == 2 and why in capsys.readouterr().err  # before any figure is drawn
+    assert main([str(empty), "--out", str(tmp_path / "unused")]) == 1
+    assert not (tmp_path / "unused").exists()  # made only to check it, removed when nothing went into it
     out = tmp_path / "plots"
     code = main(
         [str(study), "--out", str(out), "--figures", "test_rewards", "--formats", "png,pdf,svg", "--ci", "bootstrap"]

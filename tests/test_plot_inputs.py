@@ -145,3 +145,59 @@ def test_warm_start_is_a_flag_and_preset_files_with_another_name_are_variants(tm
     labels = sorted((g.key.algo, g.key.variant_label, len(g.runs)) for g in groups)
     assert labels == [("dqn", "algo=dqn_real", 1), ("pilco", "", 2), ("pilco", "warm-started", 2)]
     assert [g.key.variant_label for g in primary_groups(groups) if g.key.algo == "pilco"] == [""]
+
+
+def test_duplicated_episode_indices_are_dropped_with_a_warning(tmp_path: Path) -> None:
+    """Two processes on one run dir used to leave 208 training episodes of 200, plotted without a word."""
+    lines = [episode_line(0, 1.0), episode_line(1, 2.0), episode_line(1, 5.0), episode_line(2, 3.0)]
+    run_dir = write_run(tmp_path / "r", lines=lines)
+    steps_header = ",".join(STEP_COLUMNS)
+    step = "{e},train,0,0,1.5,0.5,1.5,0.5,0,0,0.0,1,reached,10.0"
+    (run_dir / "steps.csv").write_text("\n".join([steps_header, *(step.format(e=e) for e in (0, 1, 1, 2))]) + "\n")
+    warn: list[str] = []
+    run = load_run(run_dir, warn)
+    assert list(run.train["reward"]) == [1.0, 2.0, 3.0]  # the first of each kept
+    assert len(run.steps) == 3
+    episodes_note = next(w for w in warn if "episodes.csv" in w)
+    assert "1 row(s) repeat an earlier (phase, episode), first at phase train, episode 1" in episodes_note
+    assert "two processes" in episodes_note and any("steps.csv" in w for w in warn)
+
+
+def test_rewards_outside_0_to_n_iterations_are_dropped_with_a_warning(tmp_path: Path) -> None:
+    lines = [episode_line(0, 1.0), episode_line(1, 11.0), episode_line(2, -1.0), episode_line(3, 10.0)]
+    run_dir = write_run(tmp_path / "r", lines=lines)
+    warn: list[str] = []
+    run = load_run(run_dir, warn)
+    assert list(run.train["reward"]) == [1.0, 10.0]
+    assert len(warn) == 1 and "dropped 2 row(s) whose reward lies outside 0..n_iterations" in warn[0]
+    assert "train episode 1: reward 11 of 10" in warn[0]
+
+
+def test_an_unreadable_subfolder_is_named_instead_of_skipped_in_silence(tmp_path: Path, monkeypatch) -> None:
+    write_run(tmp_path / "good")
+    locked = tmp_path / "locked"
+    write_run(locked / "run")
+    real_scandir = os.scandir
+
+    def scandir(path="."):  # what a folder without read permission does (root would read it anyway)
+        if Path(path) == locked:
+            raise PermissionError(13, "Permission denied", str(path))
+        return real_scandir(path)
+
+    monkeypatch.setattr(os, "scandir", scandir)
+    warn: list[str] = []
+    runs = discover_runs(tmp_path, warn)
+    assert [r.path for r in runs] == [tmp_path / "good"]
+    assert warn == [f"{locked}: cannot be read (Permission denied); runs inside it are skipped"]
+
+
+def test_variants_that_tie_for_a_figure_get_a_note(tmp_path: Path) -> None:
+    from sim2real.plotting.groups import tied_variant_notes
+
+    for lr in (0.01, 0.1):
+        write_run(tmp_path / f"lr{lr}", overrides=["algo=dqn", f"algo.lr={lr}", "seed=0"],
+                  config_extra={"algo": {"lr": lr}})  # fmt: skip
+    groups = group_runs(discover_runs(tmp_path, []))
+    assert [g.key.variant_label for g in primary_groups(groups)] == ["lr=0.01"]
+    (note,) = tied_variant_notes(groups)
+    assert "dqn 1v1 sim: variants lr=0.01 and lr=0.1 tie (1 run(s) each); the figures show lr=0.01" in note

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 from pathlib import Path
 
 from sim2real.plotting.measures import TIME_AXES
@@ -67,6 +68,19 @@ def _print_report(report: Report, quiet: bool) -> None:
         print(f"  {path}")
 
 
+def _writable_folder(out: Path) -> str:
+    """Why ``out`` cannot take the figures ("" when it can): it is a file, cannot be created, or refuses a write."""
+    if out.exists() and not out.is_dir():
+        return f"--out {out} is a file, not a folder"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as err:
+        return f"--out {out} cannot be written ({err.strerror or err})"
+    return ""
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``sim2real-plot``; returns the exit status."""
     parser = build_parser()
@@ -84,8 +98,13 @@ def main(argv: list[str] | None = None) -> int:
         )
     except ValueError as err:
         parser.error(str(err))
+    created = not options.out_dir.exists()
+    if why := _writable_folder(options.out_dir):
+        parser.error(why)
     report = plot_directory(args.dir, options, args.figures)
     if report.runs == 0:
+        if created:
+            options.out_dir.rmdir()  # made only to check it can be written; nothing went into it
         for warning in report.warnings:
             print(f"warning: {warning}", file=sys.stderr)
         print(

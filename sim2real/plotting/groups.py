@@ -127,21 +127,44 @@ def group_runs(runs: list[Run]) -> list[RunGroup]:
 ALGO_ORDER = {"pilco": 0, "dqn": 1, "random": 2}
 
 
+def _primary_rank(group: RunGroup, usage: Counter) -> tuple[int, int, int]:
+    """How strongly a group claims its algo x case x backend slot: the variant's use over the algorithm's runs,
+    then runs in this group, then fewer swept values (the plain preset)."""
+    return (usage[(group.key.algo, group.key.variant)], len(group.runs), -len(group.key.variant))
+
+
+def _slot(group: RunGroup) -> tuple[str, str, str]:
+    return (group.key.algo, group.key.case, group.key.backend)
+
+
 def primary_groups(groups: list[RunGroup]) -> list[RunGroup]:
     """One group per algo x case x backend: the variant most common over the algorithm's runs.
 
-    Ties go to the group with more runs, then to the one with fewer swept values (the plain preset).
+    Ties go to the group with more runs, then to the one with fewer swept values (the plain preset), then to the
+    first in order (:func:`tied_variant_notes` says so).
     """
     usage = Counter((g.key.algo, g.key.variant) for g in groups for _ in g.runs)
     best: dict[tuple[str, str, str], RunGroup] = {}
     for group in groups:
-        slot = (group.key.algo, group.key.case, group.key.backend)
-        rank = (usage[(group.key.algo, group.key.variant)], len(group.runs), -len(group.key.variant))
-        current = best.get(slot)
-        if current is None or rank > (
-            usage[(current.key.algo, current.key.variant)],
-            len(current.runs),
-            -len(current.key.variant),
-        ):
-            best[slot] = group
-    return [g for g in groups if best[(g.key.algo, g.key.case, g.key.backend)] is g]
+        current = best.get(_slot(group))
+        if current is None or _primary_rank(group, usage) > _primary_rank(current, usage):
+            best[_slot(group)] = group
+    return [g for g in groups if best[_slot(g)] is g]
+
+
+def tied_variant_notes(groups: list[RunGroup]) -> list[str]:
+    """A note per algo x case x backend where variants tie for the figures, naming the one shown."""
+    usage = Counter((g.key.algo, g.key.variant) for g in groups for _ in g.runs)
+    shown = {_slot(g): g for g in primary_groups(groups)}
+    notes = []
+    for slot, chosen in shown.items():
+        rank = _primary_rank(chosen, usage)
+        tied = [g for g in groups if _slot(g) == slot and g is not chosen and _primary_rank(g, usage) == rank]
+        if tied:
+            others = ", ".join(g.key.variant_label or "no swept value" for g in tied)
+            notes.append(
+                f"{' '.join(slot)}: variants {chosen.key.variant_label or 'no swept value'} and {others} tie "
+                f"({len(chosen.runs)} run(s) each); the figures show {chosen.key.variant_label or 'no swept value'}"
+                " (the first in order), summary.md lists all"
+            )
+    return notes

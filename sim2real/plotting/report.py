@@ -8,7 +8,7 @@ from pathlib import Path
 
 from sim2real.plotting.curves import make_curves
 from sim2real.plotting.evaluation import make_test_rewards
-from sim2real.plotting.groups import RunGroup, group_runs
+from sim2real.plotting.groups import RunGroup, group_runs, tied_variant_notes
 from sim2real.plotting.options import FigureSkipped, PlotOptions
 from sim2real.plotting.runs import discover_runs
 from sim2real.plotting.sim_vs_real import make_sim_vs_real
@@ -52,6 +52,7 @@ def plot_directory(root: Path, options: PlotOptions, figures: tuple[str, ...] = 
         return report
     groups = group_runs(runs)
     report.groups = len(groups)
+    report.warnings += tied_variant_notes(groups)
     for name in figures:
         if name == "summary":
             continue

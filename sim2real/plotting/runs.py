@@ -3,13 +3,16 @@
 A run directory holds ``episodes.csv``, ``steps.csv`` (optional for plotting) and ``.hydra/config.yaml`` plus
 ``.hydra/overrides.yaml``. Anything that does not look like a finished or running run (no config, no CSV rows,
 a header that is not the schema of :mod:`sim2real.runner.schema`) is skipped with a warning naming the file; a
-run that is still going (its last CSV line half-written) is read up to its last complete line.
+run that is still going (its last CSV line half-written) is read up to its last complete line. Rows that cannot be
+right are dropped with a warning: duplicated episode indices (two processes wrote the run; the first row of each is
+kept) and arena rewards outside 0..n_iterations. A folder that cannot be read is named in a warning.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import os
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,7 +28,10 @@ from sim2real.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
 #: ``optimal_reward`` may be empty (a Gymnasium task whose optimum is unknown).
 EPISODE_NUMERIC = ("episode", "reward", "n_iterations", "compute_s", "exec_s")
 STEP_NUMERIC = ("episode", "t")
-_TEXT_COLUMNS = ("phase", "algo", "case", "backend")
+_TEXT_COLUMNS = ("phase", "algo", "case", "backend", "outcome")
+#: Columns that identify a row: a second row with the same values is a duplicate.
+EPISODE_KEY = ("phase", "episode")
+STEP_KEY = ("phase", "episode", "t")
 
 
 class RunSkipped(Exception):
@@ -158,6 +164,9 @@ def load_run(path: Path, warn: list[str]) -> Run:
     if not episodes_file.exists():
         raise RunSkipped(f"{episodes_file}: missing (the run has not finished an episode)")
     episodes = read_csv_table(episodes_file, EPISODE_COLUMNS, EPISODE_NUMERIC, warn)
+    episodes = _drop_duplicates(episodes, EPISODE_KEY, episodes_file, warn)
+    if _is_arena_run(config):
+        episodes = _drop_impossible_rewards(episodes, episodes_file, warn)
     if episodes.empty:
         raise RunSkipped(f"{episodes_file}: no complete episode rows yet")
     try:
@@ -181,28 +190,77 @@ def load_run(path: Path, warn: list[str]) -> Run:
     )
 
 
+def _drop_duplicates(table: pd.DataFrame, key: tuple[str, ...], path: Path, warn: list[str]) -> pd.DataFrame:
+    """Keep the first row of each ``key``; a second one means two processes wrote the run (or it was copied)."""
+    duplicated = table.duplicated(list(key), keep="first")
+    if duplicated.any():
+        first = table[duplicated].iloc[0]
+        where = ", ".join(f"{k} {first[k]}" for k in key)
+        warn.append(
+            f"{path}: {int(duplicated.sum())} row(s) repeat an earlier ({', '.join(key)}), first at {where}; kept "
+            "the first of each (did two processes write this run?)"
+        )
+        table = table[~duplicated].reset_index(drop=True)
+    return table
+
+
+def _is_arena_run(config: dict[str, Any]) -> bool:
+    """A run of the arena problem (rewards 0/1 per iteration), not of another Gymnasium task."""
+    task = config.get("task")
+    return not task or (isinstance(task, dict) and task.get("name") in (None, "arena"))
+
+
+def _drop_impossible_rewards(table: pd.DataFrame, path: Path, warn: list[str]) -> pd.DataFrame:
+    """Arena episodes earn 0 or 1 per iteration: a reward outside 0..n_iterations is not a real episode."""
+    bad = (table["reward"] < 0) | (table["reward"] > table["n_iterations"])
+    if bad.any():
+        first = table[bad].iloc[0]
+        warn.append(
+            f"{path}: dropped {int(bad.sum())} row(s) whose reward lies outside 0..n_iterations, first "
+            f"{first['phase']} episode {first['episode']:g}: reward {first['reward']:g} of {first['n_iterations']:g}"
+        )
+        table = table[~bad].reset_index(drop=True)
+    return table
+
+
 def _load_steps(path: Path, warn: list[str]) -> pd.DataFrame | None:
     if not path.exists():
         return None
     try:
-        return read_csv_table(path, STEP_COLUMNS, STEP_NUMERIC, warn)
+        steps = read_csv_table(path, STEP_COLUMNS, STEP_NUMERIC, warn)
     except RunSkipped as err:
         warn.append(f"{err} (trajectories of this run are unavailable)")
         return None
+    return _drop_duplicates(steps, STEP_KEY, path, warn)
 
 
-def candidate_dirs(root: Path, skip: Iterable[Path] = ()) -> list[Path]:
-    """Directories under ``root`` (itself included) that hold ``episodes.csv`` or a ``.hydra`` folder."""
+def candidate_dirs(root: Path, skip: Iterable[Path] = (), warn: list[str] | None = None) -> list[Path]:
+    """Directories under ``root`` (itself included) that hold ``episodes.csv`` or a ``.hydra`` folder.
+
+    A folder that cannot be listed (permissions, a broken mount) adds a warning to ``warn`` instead of being
+    passed over in silence.
+    """
     skipped = [s.resolve() for s in skip]
-    found = {p.parent for p in root.rglob("episodes.csv")}
-    found |= {p.parent for p in root.rglob(".hydra") if p.is_dir()}
-    return sorted(d for d in found if not any(d.resolve().is_relative_to(s) for s in skipped))
+
+    def unreadable(err: OSError) -> None:
+        if warn is not None:
+            warn.append(f"{err.filename}: cannot be read ({err.strerror}); runs inside it are skipped")
+
+    found = set()
+    for folder, subfolders, names in os.walk(root, onerror=unreadable):
+        here = Path(folder)
+        if any(here.resolve().is_relative_to(s) for s in skipped):
+            subfolders.clear()
+            continue
+        if "episodes.csv" in names or (".hydra" in subfolders and (here / ".hydra").is_dir()):
+            found.add(here)
+    return sorted(found)
 
 
 def discover_runs(root: Path, warn: list[str], skip: Iterable[Path] = ()) -> list[Run]:
     """Every usable run below ``root``; each skipped directory adds a warning to ``warn``."""
     runs = []
-    for directory in candidate_dirs(root, skip):
+    for directory in candidate_dirs(root, skip, warn):
         try:
             runs.append(load_run(directory, warn))
         except RunSkipped as err:

@@ -89,7 +89,7 @@ def write_summary(groups: list[RunGroup], out_dir: Path, notes: list[str]) -> li
     out_dir.mkdir(parents=True, exist_ok=True)
     table = summary_table(groups)
     csv_path, md_path = out_dir / "summary.csv", out_dir / "summary.md"
-    table.to_csv(csv_path, index=False)
+    table.to_csv(csv_path, index=False, lineterminator="\n")
     text = [
         "# sim2real results summary",
         "",
