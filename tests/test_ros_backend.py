@@ -209,9 +209,10 @@ def test_connection_that_does_not_come_back_raises_robot_unavailable(
     emulator.faults.drop_after_goals = emulator.goals_received + 1
     emulator.faults.down_s = float("inf")
     began = time.monotonic()
-    with pytest.raises(RobotUnavailable, match=r"reconnect budget.*resume="):
+    with pytest.raises(RobotUnavailable, match=r"reconnect budget") as lost:
         backend.move_to(east_of_start(world))
     assert time.monotonic() - began < 15.0
+    assert "resume=" not in str(lost.value)  # the runner adds the resume command, once
 
 
 def test_no_rosbridge_raises_robot_unavailable(world: World) -> None:
@@ -297,7 +298,7 @@ def test_latency_delays_but_never_mixes_in_old_sensor_data(
     before = time.time()
     outcome = backend.move_to(east_of_start(world))
     assert outcome.reached
-    assert outcome.robot_s >= 0.2  # the goal's result and the scan each arrive 0.1 s late
+    assert outcome.robot_s >= 0.1  # the goal's result arrives 0.1 s late (and the scan stamped after it later)
     assert outcome.scan.stamp >= before
     assert outcome.estimated_pose.x == pytest.approx(east_of_start(world).x, abs=0.1)
 

@@ -80,6 +80,7 @@ def test_robot_lost_mid_run_stops_and_resume_continues(run_train, tmp_path: Path
     assert stopped.returncode == 3, stopped.stderr[-3000:]
     output = stopped.stdout + stopped.stderr
     assert "reconnect budget" in output and "resume=" in output
+    assert stopped.stderr.count("resume=") + stopped.stdout.count("resume=") == 1  # the hint once, not twice
     kept = pd.read_csv(run_dir / "episodes.csv")
     assert 1 <= len(kept) < 5
     emulator.bring_back()
@@ -89,3 +90,30 @@ def test_robot_lost_mid_run_stops_and_resume_continues(run_train, tmp_path: Path
     assert list(episodes["phase"]) == ["train"] * 5 + ["test"]
     assert list(episodes["episode"]) == [0, 1, 2, 3, 4, 0]
     assert episodes.iloc[: len(kept)].equals(kept)  # the finished episodes are kept as they were
+
+
+def test_a_robot_that_fails_before_the_first_episode_leaves_nothing_behind(run_train, tmp_path: Path, emulator) -> None:
+    """A failed first reset used to leave empty CSVs and a resume hint that failed the same way; now it is a
+    set-up failure like a failed connect: exit 3, no run dir, no resume hint."""
+    run_dir = tmp_path / "run"
+    emulator.faults.no_pose = True  # localisation is not running
+    stopped = run_train(ros_args(emulator, run_dir, train_episodes=2, algo="random"), timeout=120)
+    assert stopped.returncode == 3, stopped.stderr[-3000:]
+    assert "no pose on /amcl_pose" in stopped.stderr and "nothing was recorded" in stopped.stderr
+    assert "resume=" not in stopped.stderr
+    assert not run_dir.exists()
+    gone = run_train([*ros_args(emulator, run_dir, 2, "random"), "backend.port=1"], timeout=120)  # no bridge
+    assert gone.returncode == 3 and "nothing was recorded" in gone.stderr and not run_dir.exists()
+
+
+def test_nav2_against_a_ros1_bridge_stops_at_once_with_the_bridges_words(run_train, tmp_path: Path) -> None:
+    """It used to wait goal_timeout_s + 5 s per move, count every move failed, and exit 0."""
+    world = make_world(*world_params("icra2019", "1v2"))
+    with RobotEmulator(world, SimParams(), EmulatorFaults(), time_scale=1000.0, bridge="ros1") as emu:
+        args = ros_args(emu, tmp_path / "run", train_episodes=2, algo="random")
+        args = [a for a in args if not a.startswith("backend=")] + ["backend=ros_nav2"]
+        result = run_train(args, timeout=120)
+    assert result.returncode == 3, result.stderr[-3000:]
+    # the first mismatch found: ROS 2 type names on a ROS 1 bridge, in rosbridge's own words
+    assert "is not a valid type string" in result.stderr and "use a ROS 1 preset" in result.stderr
+    assert not (tmp_path / "run").exists()

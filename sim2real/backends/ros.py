@@ -5,8 +5,14 @@ is still read); otherwise send the goal cell's centre (map frame, with a yaw) to
 ``goal_timeout_s`` (the stacks have no timeout of their own), cancel on timeout, retry per ``goal_retries``; then
 read the first usable LaserScan stamped after the goal finished (plus ``settle_s``) and a pose stamped after the
 goal was sent. ``robot_s`` is measured with ``time.monotonic``. No outcome ever carries sensor data from before the
-move: scans must be stamped after the finish (the ROS 1 result's stamp, or the local clock shifted by the robot
-clock offset seen in message stamps) and newer than every scan that had arrived before the goal was sent.
+move: scans must be stamped after the finish (the ROS 1 result's stamp, else the newest stamp that had arrived when
+the result did) and newer than every scan that had arrived before the goal was sent. Robot-clock bounds come from
+message stamps alone (the newest stamp seen is a lower bound of the robot clock now, whatever its rate or offset),
+so a simulation whose ``/clock`` runs slower or faster than real time works the same.
+
+Before the first move the bridge is checked through rosapi: the scan and pose topics (and ROS 1 action topics)
+must exist with the configured types, and a ROS 2 action server must be listed, so that a wrong type or a bridge
+without ROS 2 actions is an error naming the key, not a silent wait.
 
 A dropped rosbridge connection is replaced (bounded back-off, resubscription; the goal is cancelled and the move
 counts as failed); past ``reconnect_budget_s``, missing scans or poses, :class:`RobotUnavailable` is raised and the
@@ -22,9 +28,10 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from sim2real.backends.base import MoveOutcome, RobotUnavailable
+from sim2real.backends.base import MoveOutcome, Outcome, RobotUnavailable
 from sim2real.backends.ros_params import RosParams
 from sim2real.ros import messages as m
+from sim2real.ros import rosapi
 from sim2real.ros.link import Backoff, Received, RosbridgeLink, TopicCache
 from sim2real.ros.navigation import GoalHandle, LinkLost, make_navigator
 from sim2real.sensing.scan import Pose2D, Scan
@@ -33,6 +40,8 @@ from sim2real.world.build import World
 __all__ = ["RosBackend", "RosParams"]
 
 LOG = logging.getLogger(__name__)
+#: connection drops survived within one wait for sensor data before the robot counts as unavailable
+MAX_DROPS_PER_WAIT = 5
 
 
 @dataclass(frozen=True)
@@ -46,6 +55,7 @@ class Drive:
         finish_stamp: robot-clock lower bound of when it finished (scans must be newer).
         scan_floor: stamp of the newest scan that had arrived before the goal was sent.
         moved: a goal was sent (False for a refused goal).
+        outcome: reached, aborted, timeout or disconnected (refusals never drive).
     """
 
     reached: bool
@@ -54,6 +64,7 @@ class Drive:
     finish_stamp: float
     scan_floor: float
     moved: bool = True
+    outcome: Outcome = "reached"
 
 
 class RosBackend:
@@ -75,11 +86,37 @@ class RosBackend:
         self._active: GoalHandle | None = None
         self._closed = False
         self.link.connect()
-        if not self.navigator.wait_for_server(params.connect_timeout_s):
+        try:
+            self._check_bridge()
+        except RobotUnavailable:
             self.link.close()
+            raise
+
+    def _check_bridge(self) -> None:
+        """Compare what the bridge serves with the configuration, then wait for the action server.
+
+        Raises:
+            RobotUnavailable: a topic is missing or has another type, or the action server is not there; the
+                message names the key and quotes the bridge.
+        """
+        p = self.params
+        listed = rosapi.topic_types(self.link, min(p.connect_timeout_s, 3.0))
+        if listed is None:
+            LOG.info("%s: rosapi did not answer %s; topics and types are not checked", self.link.where,
+                     rosapi.TOPICS_SERVICE)  # fmt: skip
+        else:
+            wanted = [("backend.scan_type", p.scan_type, p.scan_topic)]
+            wanted.append(("backend.pose_type", p.pose_type, p.pose_topic))
+            if not p.ros2:
+                status_type = "actionlib_msgs/GoalStatusArray"
+                wanted.append(("backend.action_name", status_type, f"{p.action_name}/status"))
+            for key, type_name, topic in wanted:
+                if why := rosapi.type_mismatch(key, type_name, topic, listed):
+                    raise RobotUnavailable(f"{why} ({self.link.where}){self.link.bridge_said()}")
+        if why := self.navigator.wait_for_server(p.connect_timeout_s):
             raise RobotUnavailable(
-                f"no navigation action server {params.action_name} ({params.action_type}) behind {self.link.where} "
-                f"within {params.connect_timeout_s} s: is the navigation stack running?"
+                f"no navigation action server {p.action_name} ({p.action_type}) behind {self.link.where}: {why}. "
+                f"Is the navigation stack running?{self.link.bridge_said()}"
             )
 
     # ----------------------------------------------------------------------------------------- Backend protocol
@@ -90,15 +127,15 @@ class RosBackend:
         here = self._current_pose()
         if math.hypot(here.x - start.x, here.y - start.y) <= self.params.reset_tolerance_m:
             scan, pose = self._sense(self._stay(), "reset")
-            return MoveOutcome(scan, pose, time.monotonic() - began, True, "")
+            return MoveOutcome(scan, pose, time.monotonic() - began, True, "", outcome="reached")
         drive = self._drive_with_retries(start, self.params.reset_timeout_s, self.params.reset_retries)
         scan, pose = self._sense(drive, "reset")
         if not drive.reached and math.hypot(pose.x - start.x, pose.y - start.y) > self.params.reset_tolerance_m:
             raise RobotUnavailable(
                 f"could not drive the robot to the start ({start.x:.2f}, {start.y:.2f}) m: {drive.message}. "
-                "Place it there (or clear its way), then continue with resume=<run dir>"
+                "Place it there (or clear its way)"
             )
-        return MoveOutcome(scan, pose, time.monotonic() - began, True, drive.message)
+        return MoveOutcome(scan, pose, time.monotonic() - began, True, drive.message, outcome="reached")
 
     def move_to(self, goal: Pose2D) -> MoveOutcome:
         """One iteration: drive to ``goal`` (field frame) or refuse it, then sense; ``robot_s`` is measured."""
@@ -106,17 +143,21 @@ class RosBackend:
         self.link.ensure_connected()
         here = self._current_pose()
         refusal = self._refusal(goal, here)
-        if refusal:
+        if refusal is not None:
+            outcome, why = refusal
             scan, pose = self._sense(self._stay(), "refused goal")
-            return MoveOutcome(scan, pose, time.monotonic() - began, False, refusal)
+            return MoveOutcome(scan, pose, time.monotonic() - began, False, why, outcome=outcome)
         target = Pose2D(goal.x, goal.y, self._goal_yaw(goal, here))
         drive = self._drive_with_retries(target, self.params.goal_timeout_s, self.params.goal_retries)
         scan, pose = self._sense(drive, "move")
-        reached, message = drive.reached, drive.message
-        if not reached and math.hypot(pose.x - goal.x, pose.y - goal.y) <= self.params.reset_tolerance_m:
-            reached = True
+        outcome, message = drive.outcome, drive.message
+        if outcome != "reached" and math.hypot(pose.x - goal.x, pose.y - goal.y) <= self.params.reset_tolerance_m:
+            outcome = "reached"
             message += f"; the robot is within {self.params.reset_tolerance_m} m of the goal: counted as reached"
-        return MoveOutcome(scan, pose, time.monotonic() - began, reached, message)
+        if outcome != "reached":
+            LOG.info("move to (%.2f, %.2f) m failed (%s): %s", goal.x, goal.y, outcome, message)
+        reached = outcome == "reached"
+        return MoveOutcome(scan, pose, time.monotonic() - began, reached, message, outcome=outcome)
 
     def close(self) -> None:
         """Cancel any active goal and close the connection (idempotent)."""
@@ -138,7 +179,7 @@ class RosBackend:
             messages.append(f"attempt {attempt + 1}: {drive.message}")
             self.link.ensure_connected()
         note = "; ".join(messages)
-        return Drive(drive.reached, note, drive.sent_stamp, drive.finish_stamp, drive.scan_floor)
+        return Drive(drive.reached, note, drive.sent_stamp, drive.finish_stamp, drive.scan_floor, True, drive.outcome)
 
     def _drive(self, target: Pose2D, timeout_s: float) -> Drive:
         """Send one goal (field-frame ``target``) and wait for it under ``timeout_s``."""
@@ -159,7 +200,7 @@ class RosBackend:
                 ) from err
             self._cancel_quietly(handle)
             why = f"the rosbridge connection dropped during the move; reconnected after {took:.1f} s, goal cancelled"
-            return Drive(False, why, sent, self._robot_now(), floor)
+            return Drive(False, why, sent, self._robot_now(), floor, outcome="disconnected")
         except BaseException:
             self._active = None
             self._cancel_quietly(handle)
@@ -167,12 +208,19 @@ class RosBackend:
         self._active = None
         if result is None:
             self._cancel_and_wait(handle)
-            return Drive(False, f"goal timed out after {timeout_s} s and was cancelled", sent, self._robot_now(), floor)
+            why = f"goal timed out after {timeout_s} s and was cancelled"
+            return Drive(False, why, sent, self._robot_now(), floor, outcome="timeout")
+        if result.bridge_refused:  # the navigation stack never saw the goal: every later goal would fail alike
+            raise RobotUnavailable(
+                f"{self.link.where} could not send the goal to {p.action_name} ({p.action_type}): "
+                f"{result.text or result.status}{self.link.bridge_said()}"
+            )
         finish = max(result.stamp or 0.0, self._robot_now())
         if result.succeeded:
             return Drive(True, "", sent, finish, floor)
         text = f": {result.text}" if result.text else ""
-        return Drive(False, f"navigation ended with status {result.status}{text}", sent, finish, floor)
+        why = f"navigation ended with status {result.status}{text}"
+        return Drive(False, why, sent, finish, floor, outcome="aborted")
 
     def _cancel_and_wait(self, handle: GoalHandle) -> None:
         self._cancel_quietly(handle)
@@ -195,22 +243,22 @@ class RosBackend:
         return Drive(False, "", now, now, self._newest_scan_stamp(), moved=False)
 
     # ----------------------------------------------------------------------------------------- goals
-    def _refusal(self, goal: Pose2D, here: Pose2D) -> str:
-        """Why ``goal`` must not be sent (empty: it may)."""
+    def _refusal(self, goal: Pose2D, here: Pose2D) -> tuple[Outcome, str] | None:
+        """Why ``goal`` must not be sent (None: it may): off_field, blocked or refused (too far), and a message."""
         grid, p = self.world.grid, self.params
         cell = grid.cell_of(goal.x, goal.y)
         where = f"goal ({goal.x:.2f}, {goal.y:.2f}) m"
         if not bool(self.world.arena.in_field(goal.x, goal.y)) or not grid.in_grid(cell):
-            return f"{where} is outside the field: refused, the robot stays"
+            return "off_field", f"{where} is outside the field: refused, the robot stays"
         if p.refuse_blocked_cells and not grid.is_free(cell):
-            return f"{where} is in blocked cell {cell} (obstacle or enemy): refused, the robot stays"
+            return "blocked", f"{where} is in blocked cell {cell} (obstacle or enemy): refused, the robot stays"
         distance = math.hypot(goal.x - here.x, goal.y - here.y)
         if distance > p.max_goal_distance_m:
-            return (
+            return "refused", (
                 f"{where} is {distance:.2f} m from the robot's estimated position, beyond "
                 f"backend.max_goal_distance_m = {p.max_goal_distance_m}: refused, the robot stays"
             )
-        return ""
+        return None
 
     def _goal_yaw(self, goal: Pose2D, here: Pose2D) -> float:
         if self.params.goal_yaw == "keep":
@@ -221,9 +269,13 @@ class RosBackend:
 
     # ----------------------------------------------------------------------------------------- sensing
     def _robot_now(self) -> float:
-        """A lower bound of the robot clock now: local wall clock + the largest (stamp - arrival) seen lately."""
-        offsets = [i.stamp - i.arrived_wall for i in self.scans.items() + self.poses.items() if i.stamp > 0]
-        return time.time() + (max(offsets) if offsets else 0.0)
+        """A lower bound of the robot clock now: the newest stamp received (0 before any).
+
+        Every stamp was taken before it arrived, so the newest one is a lower bound whatever the robot clock's
+        offset or rate (a slow Gazebo ``/clock`` included); it trails the robot clock by at most one message
+        period. Extrapolating with the local clock would run ahead of a clock slower than real time.
+        """
+        return max((i.stamp for i in self.scans.items() + self.poses.items() if i.stamp > 0), default=0.0)
 
     def _newest_scan_stamp(self) -> float:
         return max((i.stamp for i in self.scans.items()), default=0.0)
@@ -236,21 +288,24 @@ class RosBackend:
             time.sleep(settle)
         threshold = drive.finish_stamp + settle
 
-        def fresh_scan(item: Received) -> bool:
-            ok = item.value is not None and item.stamp > drive.scan_floor and item.stamp >= threshold
+        def fresh_scan(item: Received) -> bool:  # strictly newer: the bounds are stamps of messages already seen
+            ok = item.value is not None and item.stamp > drive.scan_floor and item.stamp > threshold
             return ok and m.valid_fraction(item.value) >= p.min_valid_ranges
 
         def pose_since(stamp: float) -> Callable[[Received], bool]:
             def accept(item: Received) -> bool:
                 in_map = item.value is not None and item.value[2] in ("", p.map_frame)
-                return in_map and (item.stamp >= stamp or not drive.moved)
+                return in_map and (item.stamp > stamp or not drive.moved)
 
             return accept
 
         scan_item = self._wait_or_resubscribe(self.scans, fresh_scan, p.scan_timeout_s, f"scan after the {what}")
         if scan_item is None:
-            raise RobotUnavailable(f"no usable LaserScan on {p.scan_topic} after the {what}: {self._scan_report()}")
-        pose_item = self.poses.wait_for(pose_since(drive.finish_stamp), p.pose_after_finish_s if drive.moved else 0)
+            report = f"{self._scan_report()}{self.link.bridge_said()}"
+            raise RobotUnavailable(f"no usable LaserScan on {p.scan_topic} after the {what}: {report}")
+        pose_item = self.poses.wait_for(
+            pose_since(drive.finish_stamp), p.pose_after_finish_s if drive.moved else 0, abort=self._link_down
+        )
         if pose_item is None:  # a localiser that publishes only while moving: its last pose of this move
             pose_item = self._wait_or_resubscribe(
                 self.poses, pose_since(drive.sent_stamp), p.pose_timeout_s, f"pose after the {what}"
@@ -259,6 +314,7 @@ class RosBackend:
             raise RobotUnavailable(
                 f"no pose on {p.pose_topic} ({p.pose_type}, frame {p.map_frame!r}) stamped after the {what} began "
                 f"within {p.pose_timeout_s} s (twice, resubscribed in between): is localisation running?"
+                f"{self.link.bridge_said()}"
             )
         return scan_item.value, m.map_to_field(pose_item.value[0], p.map_offset)
 
@@ -269,18 +325,36 @@ class RosBackend:
         if item is None:
             raise RobotUnavailable(
                 f"no pose on {p.pose_topic} ({p.pose_type}) within {p.pose_timeout_s} s (twice, resubscribed in "
-                "between): is localisation (amcl) running and publishing in the map frame?"
+                f"between): is localisation (amcl) running and publishing in the map frame?{self.link.bridge_said()}"
             )
         return m.map_to_field(item.value[0], p.map_offset)
 
+    def _link_down(self) -> bool:
+        return not self.link.connected
+
     def _wait_or_resubscribe(self, cache: TopicCache, accept, timeout_s: float, what: str) -> Received | None:
-        """Wait; on silence resubscribe once (subscriptions die after Wi-Fi drops) and wait again."""
-        item = cache.wait_for(accept, timeout_s)
-        if item is None:
+        """Wait; on silence resubscribe once (subscriptions die after Wi-Fi drops) and wait again. A dropped
+        connection ends a wait at once: reconnect (bounded by the reconnect budget) and wait afresh.
+
+        Raises:
+            RobotUnavailable: the connection does not come back, or drops more than MAX_DROPS_PER_WAIT times.
+        """
+        resubscribed, drops = False, 0
+        while True:
+            item = cache.wait_for(accept, timeout_s, abort=self._link_down)
+            if item is not None:
+                return item
+            if self._link_down():
+                drops += 1
+                if drops > MAX_DROPS_PER_WAIT:
+                    raise RobotUnavailable(f"the rosbridge connection dropped {drops} times waiting for the {what}")
+                self.link.reconnect(f"the rosbridge connection dropped while waiting for the {what}")
+                continue
+            if resubscribed:
+                return None
             LOG.warning("no %s within %.1f s: resubscribing", what, timeout_s)
             self.link.reconnect(f"no {what} within {timeout_s} s")
-            item = cache.wait_for(accept, timeout_s)
-        return item
+            resubscribed = True
 
     def _scan_report(self) -> str:
         items = self.scans.items()

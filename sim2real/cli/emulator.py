@@ -6,7 +6,9 @@ Rehearse a real-robot run without a robot::
     sim2real-train backend=ros backend.host=127.0.0.1 backend.port=9090 ...
 
 Fault flags (``--hang-goals``, ``--abort-goals``, ``--drop-after-goals N``, ``--down-s S``, ``--stop-scans``,
-``--stale-scans``, ``--nan-fraction F``, ``--no-pose``, ``--latency-s S``) make it misbehave as real robots do.
+``--stale-scans``, ``--nan-fraction F``, ``--no-pose``, ``--latency-s S``, ``--report-errors``) make it misbehave
+as real robots do; ``--bridge ros1|ros2`` makes it a particular rosbridge, ``--clock-rate R`` a slow or fast
+simulation clock.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from collections.abc import Sequence
 
 from sim2real.backends.sim import SimParams
 from sim2real.config.presets import ConfigError, build_params, preset
-from sim2real.ros.emulator import LOOPBACK, RobotEmulator
+from sim2real.ros.emulator import BRIDGES, LOOPBACK, RobotEmulator
 from sim2real.ros.faults import EmulatorFaults
 from sim2real.world.build import make_world, world_params
 
@@ -40,6 +42,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--publish-hz", type=float, default=20.0, help="scan and pose rate, Hz")
     parser.add_argument("--seed", type=int, default=0)
+    bridge_help = "which rosbridge to be: any (serves every interface), ros1 (0.11, no ROS 2 actions), ros2 (>= 2.0)"
+    parser.add_argument("--bridge", choices=BRIDGES, default="any", help=bridge_help)
+    rate_help = "robot-clock (stamp) seconds per wall second, e.g. 0.5 for a Gazebo /clock at half real time"
+    parser.add_argument("--clock-rate", type=float, default=1.0, help=rate_help)
+    parser.add_argument("--clock-offset-s", type=float, default=0.0, help="robot clock minus wall clock at start, s")
     faults = parser.add_argument_group("faults")
     faults.add_argument("--drop-after-goals", type=int, default=0, help="cut every connection at the N-th goal")
     down_help = "refuse connections this long after a drop (inf: never come back)"
@@ -51,6 +58,8 @@ def build_parser() -> argparse.ArgumentParser:
     faults.add_argument("--nan-fraction", type=float, default=0.0, help="fraction of ranges sent as null")
     faults.add_argument("--no-pose", action="store_true", help="publish no pose")
     faults.add_argument("--latency-s", type=float, default=0.0, help="delay of every message sent, seconds")
+    errors_help = "answer protocol errors with status messages (rosbridge_suite only logs them)"
+    faults.add_argument("--report-errors", action="store_true", help=errors_help)
     parser.add_argument("-v", "--verbose", action="store_true")
     return parser
 
@@ -66,6 +75,7 @@ def faults_from_args(args: argparse.Namespace) -> EmulatorFaults:
         nan_fraction=args.nan_fraction,
         no_pose=args.no_pose,
         latency_s=args.latency_s,
+        report_errors=args.report_errors,
     )
 
 
@@ -84,6 +94,9 @@ def emulator_from_args(args: argparse.Namespace) -> RobotEmulator:
         map_offset=tuple(args.map_offset),
         publish_hz=args.publish_hz,
         seed=args.seed,
+        bridge=args.bridge,
+        clock_rate=args.clock_rate,
+        clock_offset_s=args.clock_offset_s,
     )
 
 

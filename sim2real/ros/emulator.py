@@ -10,10 +10,18 @@ It serves what :class:`~sim2real.backends.ros.RosBackend` uses on a real robot:
 * ROS 2 actions through rosbridge 2.x ops (``send_action_goal``, ``cancel_action_goal``, ``action_feedback``,
   ``action_result``) for Nav2's ``/navigate_to_pose``.
 
+* rosapi's ``/rosapi/topics`` (topic names and types) and, on a ROS 2 bridge, ``/rosapi/action_servers``.
+
 A client subscribing with a ROS 2 type name (``pkg/msg/Type``) gets ROS 2 stamps (``sec``, ``nanosec``).
+``bridge`` picks which rosbridge it is: ``any`` (the default) serves every interface above and takes any type
+spelling; ``ros1`` is rosbridge 0.11 on ROS 1 (no ROS 2 action ops: "Unknown operation: send_action_goal"; ROS 2
+type names are "not a valid type string"); ``ros2`` is rosbridge >= 2.0 on ROS 2 (no ROS 1 actionlib topics). A
+subscription with a wrong type gets nothing, as on rosbridge (with ``faults.report_errors``, a ``status`` message).
 Fault switches: :class:`~sim2real.ros.faults.EmulatorFaults`. Moves take the simulator's robot-clock time divided
-by ``time_scale`` (1000 makes a 6 s move take 6 ms). The server runs an asyncio loop in its own thread,
-independent of roslibpy's twisted reactor, and binds loopback addresses only.
+by ``time_scale`` (1000 makes a 6 s move take 6 ms). Stamps follow the robot clock ``clock_offset_s`` +
+``clock_rate`` x the time since the start (from the wall clock): ``clock_rate`` 0.5 is a Gazebo ``/clock`` at half
+real time. The server runs an asyncio loop in its own thread, independent of roslibpy's twisted reactor, and binds
+loopback addresses only.
 """
 
 from __future__ import annotations
@@ -41,6 +49,7 @@ from sim2real.world.build import World
 
 LOG = logging.getLogger(__name__)
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
+BRIDGES = ("any", "ros1", "ros2")
 
 
 @dataclass
@@ -58,6 +67,16 @@ class EmulatorTopics:
     #: ROS 2 action name -> the goal's PoseStamped field.
     ros2_actions: dict[str, str] = field(default_factory=lambda: {"/navigate_to_pose": "pose"})
     local_planner_action: str = "/local_planner_node_action"
+    #: the pose topic's type, ROS 1 spelling (on bridge ``any`` a subscriber gets the type it asks for)
+    pose_type: str = "geometry_msgs/PoseWithCovarianceStamped"
+    #: action name -> its type, ROS 1 spelling for ROS 1 actions
+    action_types: dict[str, str] = field(
+        default_factory=lambda: {
+            "/move_base": "move_base_msgs/MoveBaseAction",
+            "/global_planner_node_action": "roborts_msgs/GlobalPlannerAction",
+            "/navigate_to_pose": "nav2_msgs/action/NavigateToPose",
+        }
+    )
 
 
 @dataclass
@@ -109,11 +128,24 @@ class RobotEmulator:
         publish_hz: float = 20.0,
         seed: int = 0,
         topics: EmulatorTopics | None = None,
+        bridge: str = "any",
+        clock_rate: float = 1.0,
+        clock_offset_s: float = 0.0,
     ) -> None:
         if host not in LOOPBACK:
             raise ValueError(f"emulator host = {host!r}: the emulator binds loopback addresses only {LOOPBACK}")
-        if time_scale <= 0 or publish_hz <= 0:
-            raise ValueError(f"emulator time_scale = {time_scale} and publish_hz = {publish_hz} must be positive")
+        if not (time_scale > 0 and publish_hz > 0 and clock_rate > 0):
+            raise ValueError(
+                f"emulator time_scale = {time_scale}, publish_hz = {publish_hz} and clock_rate = {clock_rate} must "
+                "be positive"
+            )
+        if bridge not in BRIDGES:
+            raise ValueError(f"emulator bridge = {bridge!r} must be one of {BRIDGES}")
+        if not math.isfinite(clock_offset_s):
+            raise ValueError(f"emulator clock_offset_s = {clock_offset_s} must be finite")
+        self.bridge = bridge
+        self.clock_rate, self.clock_offset_s = float(clock_rate), float(clock_offset_s)
+        self._clock_start = time.time()
         self.robot = EmulatedRobot(world, sim_params or SimParams(), seed)
         self.faults = faults or EmulatorFaults()
         self.host, self.port = host, port
@@ -184,6 +216,11 @@ class RobotEmulator:
     def url(self) -> str:
         return f"ws://{self.host}:{self.port}"
 
+    def robot_clock(self) -> float:
+        """The robot clock now (what stamps say), seconds."""
+        now = time.time()
+        return self._clock_start + self.clock_offset_s + self.clock_rate * (now - self._clock_start)
+
     def _run(self) -> None:
         try:
             asyncio.run(self._main())
@@ -241,8 +278,15 @@ class RobotEmulator:
 
     def _handle(self, client: _Client, msg: Mapping[str, Any]) -> None:
         op = msg.get("op")
-        if op == "subscribe":
-            client.subscriptions[str(msg["topic"])] = str(msg.get("type", ""))
+        if op in ("send_action_goal", "cancel_action_goal") and self.bridge == "ros1":
+            allowed = ["advertise", "unadvertise", "publish", "subscribe", "unsubscribe", "call_service"]
+            self._protocol_error(client, f"Unknown operation: {op}.  Allowed operations: {allowed}", msg.get("id"))
+        elif op == "subscribe":
+            topic, type_name = str(msg["topic"]), str(msg.get("type", ""))
+            if why := self._subscription_error(topic, type_name):
+                self._protocol_error(client, f"subscribe: {why}", msg.get("id"))
+            else:
+                client.subscriptions[topic] = type_name
         elif op == "unsubscribe":
             client.subscriptions.pop(str(msg["topic"]), None)
         elif op == "publish":
@@ -252,9 +296,58 @@ class RobotEmulator:
         elif op == "cancel_action_goal":
             self._cancel(str(msg.get("id", "")))
         elif op == "call_service":
-            reply = {"op": "service_response", "id": msg.get("id"), "service": msg.get("service"), "result": False}
-            self._send(client, {**reply, "values": "service not provided by the sim2real emulator"})
+            ok, values = self._rosapi(client, str(msg.get("service", "")))
+            reply = {"op": "service_response", "id": msg.get("id"), "service": msg.get("service"), "result": ok}
+            self._send(client, {**reply, "values": values})
         # advertise, unadvertise, set_level, auth: nothing to do
+
+    def _protocol_error(self, client: _Client, text: str, request_id: Any) -> None:
+        """A protocol error: logged, as rosbridge_suite does; also sent as a ``status`` op with report_errors."""
+        LOG.info("[client] [id: %s] %s", request_id, text)
+        if self.faults.report_errors:
+            self._send(client, {"op": "status", "level": "error", "msg": text, "id": request_id})
+
+    # ----------------------------------------------------------------------------------------- rosapi, types
+    def _listed_topics(self, client: _Client | None = None) -> dict[str, str]:
+        """Topic -> type, ROS 1 spelling (``pkg/Name``), of what this robot publishes and serves."""
+        t = self.topics
+        topics = {t.scan_topic: "sensor_msgs/LaserScan", t.pose_topic: _plain(t.pose_type)}
+        if self.bridge != "ros2":
+            for action in t.ros1_actions:
+                action_type = _plain(t.action_types.get(action, ""))
+                topics |= {
+                    f"{action}/goal": f"{action_type}Goal",
+                    f"{action}/cancel": "actionlib_msgs/GoalID",
+                    f"{action}/status": "actionlib_msgs/GoalStatusArray",
+                    f"{action}/feedback": f"{action_type}Feedback",
+                    f"{action}/result": f"{action_type}Result",
+                }
+        if self.bridge == "any" and client is not None:  # serves whatever type a subscriber asks for
+            topics |= {topic: _plain(type_name) for topic, type_name in client.subscriptions.items()}
+        return topics
+
+    def _subscription_error(self, topic: str, type_name: str) -> str:
+        """What rosbridge would log for this subscription ("" when it is served)."""
+        if self.bridge == "any":
+            return ""
+        if self.bridge == "ros1" and "/msg/" in type_name:
+            return f"{type_name} is not a valid type string"
+        if self.bridge == "ros2" and type_name.startswith("actionlib_msgs/"):
+            return f"{type_name} is not a valid type string"  # ROS 2 has no actionlib_msgs package
+        known = self._listed_topics().get(topic)
+        if known is not None and known != _plain(type_name):
+            return f"Tried to register topic {topic} with type {type_name} but it is already established with {known}"
+        return ""
+
+    def _rosapi(self, client: _Client, service: str) -> tuple[bool, Any]:
+        """(result, values) of a rosapi call; other services do not exist here."""
+        if service == "/rosapi/topics":
+            listed = self._listed_topics(client)
+            spell = (lambda name: name) if self.bridge == "ros1" else _ros2_spelling
+            return True, {"topics": list(listed), "types": [spell(v) for v in listed.values()]}
+        if service == "/rosapi/action_servers" and self.bridge != "ros1":
+            return True, {"action_servers": list(self.topics.ros2_actions)}
+        return False, f"Service {service} does not exist"
 
     def _send(self, client: _Client, msg: Mapping[str, Any]) -> None:
         client.queue.put_nowait((time.monotonic() + self.faults.latency_s, json.dumps(msg)))
@@ -285,9 +378,16 @@ class RobotEmulator:
     def _on_ros2_goal(self, client: _Client, msg: Mapping[str, Any]) -> None:
         action = str(msg.get("action", ""))
         goal_field = self.topics.ros2_actions.get(action)
+        action_type = str(msg.get("action_type", ""))
+        served_type = self.topics.action_types.get(action)
+        refusal = ""
         if goal_field is None:
-            reply = {"op": "action_result", "id": msg.get("id"), "action": action, "values": {}, "result": False}
-            self._send(client, {**reply, "status": m.ROS2_ABORTED})
+            refusal = "No action server available"
+        elif served_type is not None and action_type != served_type:
+            refusal = f"{action_type} is not a valid type string"
+        if refusal:  # rosbridge 2.x: an action_result with result false and the error as its values
+            reply = {"op": "action_result", "id": msg.get("id"), "action": action, "values": refusal}
+            self._send(client, {**reply, "status": m.ROS2_UNKNOWN, "result": False})
             return
         self._start_goal(str(msg.get("id")), action, True, client, msg.get("args", {}).get(goal_field, {}))
 
@@ -341,6 +441,7 @@ class RobotEmulator:
 
     async def _finish(self, goal: _Goal, status: int, text: str, move: PlannedMove | None = None) -> None:
         goal.status, goal.finished_at = status, time.time()
+        stamp = self.robot_clock()
         if goal.ros2:
             ros2_status = {m.SUCCEEDED: m.ROS2_SUCCEEDED, m.PREEMPTED: m.ROS2_CANCELED}.get(status, m.ROS2_ABORTED)
             reply = {"op": "action_result", "id": goal.goal_id, "action": goal.action, "values": {"result": {}}}
@@ -348,7 +449,7 @@ class RobotEmulator:
                 self._send(goal.client, {**reply, "status": ros2_status, "result": True})
             return
         status_msg = {"goal_id": {"stamp": m.stamp_msg(0.0), "id": goal.goal_id}, "status": status, "text": text}
-        now = goal.finished_at
+        now = stamp
         self._publish(
             f"{goal.action}/result",
             lambda _t: {"header": m.header_msg(now, ""), "status": status_msg, "result": {}},
@@ -357,7 +458,7 @@ class RobotEmulator:
     def _feedback(self, goal: _Goal, move: PlannedMove) -> None:
         here = m.field_to_map(self.robot.true_pose, self.map_offset)
         there = m.field_to_map(move.end_pose, self.map_offset)
-        now, frame = time.time(), self.topics.map_frame
+        now, frame = self.robot_clock(), self.topics.map_frame
         if goal.ros2:
             values = {"current_pose": m.pose_stamped_msg(here, frame, now, True), "distance_remaining": 0.0}
             if goal.client is not None and goal.client in self._clients:
@@ -388,7 +489,7 @@ class RobotEmulator:
                 self._publish_status()
 
     def _publish_sensors(self) -> None:
-        faults, now = self.faults, time.time()
+        faults, now = self.faults, self.robot_clock()
         if not faults.stop_scans:
             if faults.stale_scans:
                 self._stale_stamp = now if self._stale_stamp is None else self._stale_stamp
@@ -413,11 +514,24 @@ class RobotEmulator:
         now = time.time()
         for goal_id in [i for i, g in self._goals.items() if g.finished_at and now - g.finished_at > 60.0]:
             del self._goals[goal_id]  # bounded memory over long rehearsals
+        stamp = self.robot_clock()
         for action in self.topics.ros1_actions:
             recent = [
                 {"goal_id": {"stamp": m.stamp_msg(0.0), "id": g.goal_id}, "status": g.status, "text": ""}
                 for g in self._goals.values()
                 if g.action == action and (g.finished_at == 0.0 or now - g.finished_at < 2.0)
             ]
-            msg = {"header": m.header_msg(now, ""), "status_list": recent}
+            msg = {"header": m.header_msg(stamp, ""), "status_list": recent}
             self._publish(f"{action}/status", lambda _t, msg=msg: msg)
+
+
+def _plain(type_name: str) -> str:
+    """``pkg/msg/Name`` -> ``pkg/Name``; ROS 1 names unchanged."""
+    parts = type_name.strip("/").split("/")
+    return f"{parts[0]}/{parts[-1]}" if len(parts) == 3 else type_name
+
+
+def _ros2_spelling(type_name: str) -> str:
+    """``pkg/Name`` -> ``pkg/msg/Name`` (as ROS 2 rosapi lists message types)."""
+    parts = type_name.split("/")
+    return f"{parts[0]}/msg/{parts[1]}" if len(parts) == 2 else type_name

@@ -23,6 +23,8 @@ class EmulatorFaults:
         nan_fraction: fraction of beams whose range is NaN (sent as JSON null); 1 = a blind LiDAR.
         no_pose: no localisation (pose) messages are published.
         latency_s: extra delay of every message the emulator sends, seconds.
+        report_errors: answer a protocol error (unknown op, bad type) with a rosbridge v2 ``status`` message, as
+            some bridges do; off, the error is only logged, as rosbridge_suite does.
     """
 
     drop_after_goals: int = 0
@@ -34,6 +36,7 @@ class EmulatorFaults:
     nan_fraction: float = 0.0
     no_pose: bool = False
     latency_s: float = 0.0
+    report_errors: bool = False
 
     def __post_init__(self) -> None:
         if self.drop_after_goals < 0:

@@ -4,6 +4,12 @@ roslibpy facts this module is built around (checked against rosbridge 0.11): ``R
 twisted reactor for the whole process, so a lost connection is replaced by closing the old client (and stopping
 its own reconnection attempts) and making a new ``Ros``; roslibpy does not resubscribe everything after the
 bridge restarts, so this module re-creates every subscription on each new connection.
+
+Each connection attempt fails fast: ``Ros.run(timeout)`` would block for the whole timeout while twisted retries
+on its own schedule (e^n seconds), so a refused or closed connection is detected from the twisted connector's
+state and reported at once; the reconnection schedule is :class:`Backoff` alone. Bridges that speak the protocol's
+``status`` op (rosbridge_suite only logs its errors) have their messages logged and kept in
+:attr:`RosbridgeLink.bridge_messages` for error reports.
 """
 
 from __future__ import annotations
@@ -17,7 +23,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import roslibpy
-from roslibpy.core import RosTimeoutError
 
 from sim2real.backends.base import RobotUnavailable
 from sim2real.ros.messages import stamp_seconds
@@ -75,8 +80,11 @@ class TopicCache:
         with self._cond:
             return list(self._items)
 
-    def wait_for(self, accept: Callable[[Received], bool], timeout_s: float) -> Received | None:
-        """The newest message that ``accept`` takes, waiting at most ``timeout_s`` seconds; None if none came."""
+    def wait_for(
+        self, accept: Callable[[Received], bool], timeout_s: float, abort: Callable[[], bool] | None = None
+    ) -> Received | None:
+        """The newest message that ``accept`` takes, waiting at most ``timeout_s`` seconds; None if none came, or
+        as soon as ``abort()`` is true (the connection dropped: nothing more can arrive)."""
         deadline = time.monotonic() + timeout_s
         with self._cond:
             while True:
@@ -84,7 +92,7 @@ class TopicCache:
                     if accept(item):
                         return item
                 remaining = deadline - time.monotonic()
-                if remaining <= 0:
+                if remaining <= 0 or (abort is not None and abort()):
                     return None
                 self._cond.wait(min(remaining, 0.05))
 
@@ -120,6 +128,8 @@ class RosbridgeLink:
         self._topics: list[roslibpy.Topic] = []
         self._publishers: dict[str, roslibpy.Topic] = {}
         self._on_connect: list[Callable[[roslibpy.Ros], None]] = []
+        #: the bridge's own ``status`` messages (level, text), newest last
+        self.bridge_messages: deque[tuple[str, str]] = deque(maxlen=20)
 
     @property
     def where(self) -> str:
@@ -130,23 +140,43 @@ class RosbridgeLink:
         return self.ros is not None and bool(self.ros.is_connected) and not self.lost.is_set()
 
     def connect(self, timeout_s: float | None = None) -> None:
-        """Open a new connection and re-create every subscription. Raises RobotUnavailable on timeout."""
+        """Open a new connection and re-create every subscription.
+
+        Raises:
+            RobotUnavailable: the bridge refused or closed the connection (at once), or did not answer within
+                ``timeout_s`` (default ``connect_timeout_s``).
+        """
         timeout_s = self.connect_timeout_s if timeout_s is None else timeout_s
         self._dispose()
         self.lost.clear()
         ros = roslibpy.Ros(self.host, self.port)
         self.ros = ros
         ros.on("close", lambda *_: self._closed(ros))
-        try:
-            ros.run(timeout=timeout_s)
-        except RosTimeoutError as err:
+        failure = _wait_until_ready(ros, timeout_s, self._listen_to_status)
+        if failure:
             self._dispose()
-            raise RobotUnavailable(f"no {self.where} within {timeout_s:.1f} s") from err
+            raise RobotUnavailable(f"no {self.where}: {failure}")
         self.lost.clear()  # failed handshakes of this client before it got through do not count
         for name, type_name, callback in self._subscriptions:
             self._subscribe_now(ros, name, type_name, callback)
         for hook in self._on_connect:
             hook(ros)
+
+    def _listen_to_status(self, proto: Any) -> None:
+        """Route the bridge's ``status`` messages here (roslibpy registers no handler for that op)."""
+        handlers = getattr(proto, "_message_handlers", None)
+        if isinstance(handlers, dict):
+            handlers["status"] = self._on_status
+
+    def _on_status(self, message: dict[str, Any]) -> None:
+        level, text = str(message.get("level", "")), str(message.get("msg", ""))
+        self.bridge_messages.append((level, text))
+        LOG.warning("%s says (%s): %s", self.where, level or "status", text)
+
+    def bridge_said(self) -> str:
+        """The bridge's recent status messages, for an error report ("" when it sent none)."""
+        said = [f"{level}: {text}" if level else text for level, text in self.bridge_messages]
+        return f"; {self.where} said: " + " | ".join(said[-3:]) if said else ""
 
     def _closed(self, ros: roslibpy.Ros) -> None:
         if ros is self.ros:  # a late close event of a replaced client must not mark the new one lost
@@ -173,8 +203,7 @@ class RosbridgeLink:
             time.sleep(delay)
         raise RobotUnavailable(
             f"{why}; {self.where} did not come back within the reconnect budget of {self.backoff.budget_s} s "
-            f"({last_error}). Finished episodes are checkpointed: check the robot and rosbridge_server, then "
-            "continue with resume=<run dir>"
+            f"({last_error}): check the robot and rosbridge_server"
         )
 
     def ensure_connected(self, why: str = "the rosbridge connection was lost") -> float:
@@ -225,3 +254,25 @@ class RosbridgeLink:
                 ros.close(timeout=2)
         except Exception as err:  # a dead connection may fail to close cleanly; it is dropped either way
             LOG.debug("closing the old rosbridge client: %r", err)
+
+
+def _wait_until_ready(ros: roslibpy.Ros, timeout_s: float, on_ready: Callable[[Any], None]) -> str:
+    """Wait for ``ros`` to connect; "" once it has, else why not. A refused or closed connection returns at once
+    (its twisted connector is back to "disconnected"); twisted's own retries are not waited for."""
+    ready = threading.Event()
+
+    def got_ready(proto: Any) -> None:
+        on_ready(proto)
+        ready.set()
+
+    ros.factory.on_ready(got_ready)
+    ros.factory.manager.run()  # starts the process-wide reactor thread once
+    deadline = time.monotonic() + timeout_s
+    while not ready.wait(0.01):
+        # the factory holds a connector only once connecting has begun; back at "disconnected" means it failed
+        connector = getattr(ros.factory, "connector", None)
+        if connector is not None and getattr(connector, "state", None) == "disconnected":
+            return "the connection was refused or closed by the server"
+        if time.monotonic() >= deadline:
+            return f"no answer within {timeout_s:.1f} s"
+    return ""

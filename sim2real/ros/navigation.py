@@ -4,16 +4,20 @@ ROS 1 actions are spoken on their topics directly (``<action>/goal``, ``/cancel`
 ``/feedback``) rather than through ``roslibpy.ros1.actionlib.ActionClient``: that client blocks 3 s for a status
 message on creation, and after a cancel it can report PREEMPTING while the terminal status sits in the result
 message, which it drops. Subscribing to ``<action>/result`` gives the true final status. ROS 2 goals go through
-``roslibpy.ActionClient`` (rosbridge 2.x ``send_action_goal`` / ``cancel_action_goal``).
-None of the navigation stacks times out on its own: every wait here is bounded by the caller's timeout.
+``roslibpy.ActionClient`` (rosbridge 2.x ``send_action_goal`` / ``cancel_action_goal``); whether the bridge serves
+the action at all is asked from rosapi (``/rosapi/action_servers``) before the first goal, because a bridge without
+ROS 2 action support ignores the goal (it logs "Unknown operation: send_action_goal") and a goal would just time
+out. What rosbridge answers instead of a result ("No action server available", "... is not a valid type string")
+is kept as the result's text.
+None of the navigation stacks times out on its own: every wait here is bounded by the caller's timeout. Goal ids
+are random (uuid4): unique across runs and processes, and no draw from the seeded generators.
 """
 
 from __future__ import annotations
 
-import itertools
-import random
 import threading
 import time
+import uuid
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -21,6 +25,7 @@ import roslibpy
 
 from sim2real.backends.ros_params import RosParams
 from sim2real.ros import messages as m
+from sim2real.ros import rosapi
 from sim2real.ros.link import Received, RosbridgeLink, TopicCache
 
 
@@ -35,14 +40,17 @@ class GoalResult:
     Attributes:
         succeeded: the stack reports the goal reached.
         status: the stack's status name (SUCCEEDED, ABORTED, PREEMPTED, CANCELED, ...).
-        text: the stack's explanation, if any.
+        text: the stack's explanation, if any (or the bridge's, when it could not send the goal).
         stamp: robot-clock seconds when the result was stamped (None when the message carries no stamp).
+        bridge_refused: rosbridge could not deliver the goal (no action server, unknown type): the navigation
+            stack never saw it.
     """
 
     succeeded: bool
     status: str
     text: str = ""
     stamp: float | None = None
+    bridge_refused: bool = False
 
 
 @dataclass
@@ -56,17 +64,17 @@ class GoalHandle:
 
 
 class Navigator(Protocol):
-    def wait_for_server(self, timeout_s: float) -> bool: ...
+    def wait_for_server(self, timeout_s: float) -> str:
+        """ "" once the action server is there, else why not (after at most ``timeout_s`` seconds)."""
+        ...
+
     def send(self, target: dict[str, Any]) -> GoalHandle: ...
     def wait(self, handle: GoalHandle, timeout_s: float) -> GoalResult | None: ...
     def cancel(self, handle: GoalHandle) -> None: ...
 
 
-_counter = itertools.count()
-
-
 def _new_goal_id(prefix: str) -> str:
-    return f"sim2real_{prefix}_{int(time.time() * 1000)}_{random.getrandbits(32):08x}_{next(_counter)}"
+    return f"sim2real_{prefix}_{uuid.uuid4().hex}"
 
 
 def _wait_handle(link: RosbridgeLink, handle: GoalHandle, timeout_s: float) -> GoalResult | None:
@@ -95,10 +103,12 @@ class Ros1ActionNavigator:
         if params.local_planner_action:
             link.subscribe(f"{name}/feedback", m.action_message_type(action_type, "Feedback"), self._on_feedback)
 
-    def wait_for_server(self, timeout_s: float) -> bool:
-        """True once the action server has published a status (actionlib servers do so at 5 Hz or more)."""
+    def wait_for_server(self, timeout_s: float) -> str:
+        """ "" once the action server has published a status (actionlib servers do so at 5 Hz or more)."""
         since = time.monotonic()
-        return self.status.wait_for(lambda item: item.arrived >= since - 1.0, timeout_s) is not None
+        if self.status.wait_for(lambda item: item.arrived >= since - 1.0, timeout_s) is not None:
+            return ""
+        return f"no status message on {self.params.action_name}/status within {timeout_s} s"
 
     def send(self, target: dict[str, Any]) -> GoalHandle:
         handle = GoalHandle(_new_goal_id("goal"), time.time())
@@ -166,8 +176,25 @@ class Nav2Navigator:
     def _make_client(self, ros: roslibpy.Ros) -> None:
         self.client = roslibpy.ActionClient(ros, self.params.action_name, self.params.action_type)
 
-    def wait_for_server(self, timeout_s: float) -> bool:
-        return True  # rosbridge 2.x reports a missing action server in the goal's result
+    def wait_for_server(self, timeout_s: float) -> str:
+        """ "" once rosapi lists the action; else why not (no ROS 2 action support, no such server)."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            remaining = max(deadline - time.monotonic(), 0.05)
+            reply = rosapi.action_servers(self.link, min(remaining, 3.0))
+            if reply is not None and not reply.ok:
+                return (
+                    f"the bridge cannot list ROS 2 action servers ({rosapi.ACTION_SERVERS_SERVICE}: {reply.values}): "
+                    "backend.navigation = nav2 needs a ROS 2 rosbridge_server >= 2.0 (action support) with rosapi; "
+                    "a ROS 1 or older bridge ignores its goals ('Unknown operation: send_action_goal')"
+                )
+            if reply is not None and self.params.action_name in reply.values:
+                return ""
+            if time.monotonic() >= deadline:
+                if reply is None:
+                    return f"rosapi did not answer {rosapi.ACTION_SERVERS_SERVICE} within {timeout_s} s"
+                return f"no action server {self.params.action_name} (the bridge lists {reply.values})"
+            time.sleep(0.2)
 
     def send(self, target: dict[str, Any]) -> GoalHandle:
         if self.client is None:
@@ -178,8 +205,11 @@ class Nav2Navigator:
         def finished(result: Any) -> None:
             self._store(handle, result)
 
+        def refused(result: Any) -> None:
+            self._store(handle, result, refused=True)
+
         request_id = self.client.send_goal(
-            {self.params.goal_field: target, "behavior_tree": ""}, finished, lambda _feedback: None, finished
+            {self.params.goal_field: target, "behavior_tree": ""}, finished, lambda _feedback: None, refused
         )
         self._ids[handle.goal_id] = str(request_id)
         return handle
@@ -193,11 +223,14 @@ class Nav2Navigator:
             self.client.cancel_goal(request_id)
 
     @staticmethod
-    def _store(handle: GoalHandle, result: Any) -> None:
+    def _store(handle: GoalHandle, result: Any, refused: bool = False) -> None:
+        """A result (``refused``: roslibpy's errback, i.e. rosbridge's ``result: false`` with its error text)."""
         status = result.get("status") if hasattr(result, "get") else None
         code = int(getattr(status, "value", status if status is not None else m.ROS2_UNKNOWN))
         name = m.ROS2_STATUS_NAMES[code] if 0 <= code < len(m.ROS2_STATUS_NAMES) else str(code)
-        handle.result = GoalResult(code == m.ROS2_SUCCEEDED, name)
+        values = result.get("values") if hasattr(result, "get") else None
+        text = values if isinstance(values, str) else ""
+        handle.result = GoalResult(code == m.ROS2_SUCCEEDED and not refused, name, text, bridge_refused=refused)
         handle.done.set()
 
 

@@ -1,0 +1,263 @@
+"""RosBackend against the emulator speaking like particular bridges and clocks: slow and fast robot clocks,
+reconnection as fast as configured, bridges without ROS 2 actions or with other types, a connection lost while
+waiting for a scan, goal ids, and why every move failed (``outcome``)."""
+
+from __future__ import annotations
+
+import random
+import threading
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import pytest
+
+from sim2real.backends.base import OUTCOMES, RobotUnavailable
+from sim2real.backends.ros import RosBackend, RosParams
+from sim2real.backends.sim import SimParams
+from sim2real.config.presets import build_params, preset
+from sim2real.ros.emulator import EmulatorTopics, RobotEmulator
+from sim2real.ros.faults import EmulatorFaults
+from sim2real.sensing.scan import Pose2D
+from sim2real.world.build import World, make_world, world_params
+
+pytestmark = pytest.mark.timeout(60)
+
+FAST = {
+    "settle_s": 0.0,
+    "connect_timeout_s": 2.0,
+    "goal_timeout_s": 1.0,
+    "cancel_timeout_s": 0.5,
+    "scan_timeout_s": 0.4,
+    "pose_timeout_s": 0.4,
+    "reconnect_initial_s": 0.1,
+    "reconnect_max_s": 0.2,
+    "reconnect_budget_s": 3.0,
+}
+
+
+@pytest.fixture(scope="module")
+def world() -> World:
+    return make_world(*world_params("icra2019", "1v2"))
+
+
+def emulator(world: World, **kwargs: Any) -> RobotEmulator:
+    kwargs = {"time_scale": 1000.0, "publish_hz": 50.0, **kwargs}
+    return RobotEmulator(world, SimParams(), kwargs.pop("faults", EmulatorFaults()), **kwargs).start()
+
+
+def backend(world: World, emu: RobotEmulator, preset_name: str = "ros", **overrides: Any) -> RosBackend:
+    values = {**preset("backend", preset_name), "port": emu.port, **FAST, **overrides}
+    return RosBackend(build_params(RosParams, values, "backend"), world)
+
+
+@pytest.fixture
+def emu(world: World) -> Iterator[RobotEmulator]:
+    started = emulator(world)
+    yield started
+    started.stop()
+
+
+def cell_pose(world: World, d_row: int, d_col: int) -> Pose2D:
+    row, col = world.grid.cell_of(*world.case.start)
+    return Pose2D(*world.grid.centre((row + d_row, col + d_col)), 0.0)
+
+
+# ------------------------------------------------------------------------------------- 5: robot clocks
+@pytest.mark.parametrize(("rate", "offset_s"), [(0.5, 0.0), (0.8, 0.0), (2.4, 0.0), (1.0, -3600.0)])
+def test_robot_clock_slower_faster_or_offset_from_real_time(world: World, rate: float, offset_s: float) -> None:
+    """A slow Gazebo /clock broke sensing: the old bound (local clock + the largest stamp - arrival of the last
+    100 messages) ran ahead of a slow robot clock by (1 - rate) x the window, so at 0.5x scans never counted and
+    at 0.8x a refused move cost a second. Now moves, refused moves and resets work at any rate and offset, refused
+    moves cost about one scan period, and data is never older than the move."""
+    emu = emulator(world, clock_rate=rate, clock_offset_s=offset_s, publish_hz=20.0)
+    ros = backend(world, emu, scan_timeout_s=1.0, pose_timeout_s=1.0)
+    try:
+        ros.reset(world.case.start_pose)
+        if rate < 1:
+            time.sleep(2.6)  # let the 50-message caches fill (2.5 s at 20 Hz): the old bound then ran ahead most
+        for _ in range(2):
+            refused = ros.move_to(cell_pose(world, 0, -1))  # west of the start: off the field
+            assert refused.outcome == "off_field"
+            assert refused.robot_s < 0.3, refused.robot_s  # one scan period (0.05 s) plus overhead
+            before = emu.robot_clock()
+            moved = ros.move_to(cell_pose(world, 0, 1))
+            assert moved.reached and moved.outcome == "reached"
+            assert moved.scan.stamp > before  # stamped on the robot clock after the goal was sent
+            assert ros.move_to(cell_pose(world, 0, 0)).reached
+    finally:
+        ros.close()
+        emu.stop()
+
+
+# ------------------------------------------------------------------------------------- 6: reconnection
+def test_reconnect_comes_as_soon_as_the_bridge_is_back(world: World, emu: RobotEmulator) -> None:
+    """Each attempt fails fast: roslibpy's Ros.run(timeout) blocked for connect_timeout_s while twisted retried on
+    its own schedule (after about 1 s, 3.7 s, 11 s), so a bridge back after 1.5 s was found only after 3.7 s."""
+    ros = backend(world, emu, connect_timeout_s=5.0, reconnect_max_s=0.2, reconnect_budget_s=8.0)
+    try:
+        ros.reset(world.case.start_pose)
+        down_s = 1.5
+        emu.drop_connections(down_s)
+        assert wait_until(lambda: not ros.link.connected)
+        took = ros.link.reconnect("test drop")
+        assert down_s - 0.2 <= took < down_s + 0.2 + 0.5, took  # within one back-off step (0.2 s) of its return
+    finally:
+        ros.close()
+
+
+def wait_until(condition, timeout_s: float = 5.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(0.01)
+    return False
+
+
+# ------------------------------------------------------------------------------------- 7: bridges and types
+def test_nav2_on_a_bridge_without_ros2_actions_fails_at_once_naming_the_cause(world: World) -> None:
+    emu = emulator(world, bridge="ros1")
+    began = time.monotonic()
+    try:
+        with pytest.raises(RobotUnavailable) as refused:
+            ros1_types = {"scan_type": "sensor_msgs/LaserScan", "pose_type": "geometry_msgs/PoseWithCovarianceStamped"}
+            backend(world, emu, "ros_nav2", **ros1_types)
+    finally:
+        emu.stop()
+    message = str(refused.value)
+    assert "cannot list ROS 2 action servers" in message and "Unknown operation: send_action_goal" in message
+    assert "does not exist" in message  # the bridge's own answer is quoted
+    assert time.monotonic() - began < 10.0  # not a goal timeout per move
+
+
+def test_nav2_action_server_missing_is_named(world: World) -> None:
+    emu = emulator(world, bridge="ros2", topics=EmulatorTopics(ros2_actions={}))
+    try:
+        with pytest.raises(RobotUnavailable, match=r"no action server /navigate_to_pose \(the bridge lists \[\]\)"):
+            backend(world, emu, "ros_nav2", connect_timeout_s=0.5)
+    finally:
+        emu.stop()
+
+
+def test_a_bridge_refusing_the_goal_type_stops_with_its_words(world: World) -> None:
+    """rosbridge 2.x answers a goal it cannot send with result false and its error: that text reaches the user
+    (it used to be dropped: every move waited goal_timeout_s and failed, and the run exited 0)."""
+    emu = emulator(world, bridge="ros2")
+    ros = backend(world, emu, "ros_nav2", action_type="nav2_msgs/action/NavigateToPos")
+    try:
+        with pytest.raises(RobotUnavailable, match="NavigateToPos is not a valid type string"):
+            ros.move_to(cell_pose(world, 0, 1))
+    finally:
+        ros.close()
+        emu.stop()
+
+
+@pytest.mark.parametrize(
+    ("overrides", "expected"),
+    [
+        ({"scan_type": "sensor_msgs/msg/LaserScan"}, "backend.scan_type = sensor_msgs/msg/LaserScan is a ROS 2 type"),
+        ({"pose_type": "geometry_msgs/PoseStamped"}, "backend.pose_type = geometry_msgs/PoseStamped, but the robot"),
+        ({"scan_topic": "/base_scan"}, "the robot publishes no /base_scan"),
+    ],
+)
+def test_topics_and_types_the_ros1_bridge_would_ignore_are_refused_naming_the_key(
+    world: World, overrides: dict[str, str], expected: str
+) -> None:
+    emu = emulator(world, bridge="ros1")
+    try:
+        with pytest.raises(RobotUnavailable, match=expected):
+            backend(world, emu, "ros", **overrides)
+    finally:
+        emu.stop()
+
+
+def test_bridge_status_messages_reach_the_user(world: World) -> None:
+    """A bridge that reports errors as status ops: what it says is logged and quoted in the error."""
+    emu = emulator(world, bridge="ros1", faults=EmulatorFaults(report_errors=True))
+    try:
+        with pytest.raises(RobotUnavailable) as refused:
+            backend(world, emu, "ros", scan_type="sensor_msgs/msg/LaserScan")
+    finally:
+        emu.stop()
+    assert "said: error: subscribe: sensor_msgs/msg/LaserScan is not a valid type string" in str(refused.value)
+
+
+def test_each_preset_passes_the_check_on_its_own_bridge(world: World) -> None:
+    for bridge, preset_name, topics in [
+        ("ros1", "ros", EmulatorTopics()),
+        ("ros1", "ros_roborts", EmulatorTopics(pose_type="geometry_msgs/PoseStamped")),
+        ("ros2", "ros_nav2", EmulatorTopics()),
+    ]:
+        emu = emulator(world, bridge=bridge, topics=topics)
+        ros = backend(world, emu, preset_name)
+        try:
+            ros.reset(world.case.start_pose)
+            assert ros.move_to(cell_pose(world, 0, 1)).reached, (bridge, preset_name)
+        finally:
+            ros.close()
+            emu.stop()
+
+
+# ------------------------------------------------------------------------------------- 8: scans, goal ids
+def test_a_drop_while_waiting_for_the_scan_reconnects_at_once(world: World, emu: RobotEmulator, caplog) -> None:
+    ros = backend(world, emu, scan_timeout_s=3.0)
+    try:
+        ros.reset(world.case.start_pose)
+        emu.faults.stop_scans = True
+
+        def drop_then_recover() -> None:
+            time.sleep(0.3)
+            emu.drop_connections(0.2)
+            emu.faults.stop_scans = False
+
+        threading.Thread(target=drop_then_recover, daemon=True).start()
+        began = time.monotonic()
+        outcome = ros.move_to(cell_pose(world, 0, 1))
+        took = time.monotonic() - began
+    finally:
+        ros.close()
+    assert outcome.reached
+    assert took < 2.0, took  # not the whole scan_timeout_s (3 s) before noticing the drop
+    assert any("dropped while waiting for the scan" in r.getMessage() for r in caplog.records)
+    assert not any("resubscribing" in r.getMessage() for r in caplog.records)  # no misleading "no scan" message
+
+
+def test_goal_ids_are_unique_across_runs_of_one_seed(world: World, emu: RobotEmulator) -> None:
+    ids = []
+    for _ in range(2):  # two runs seeded alike (the runner seeds python's random)
+        random.seed(0)
+        ros = backend(world, emu)
+        try:
+            ros.reset(world.case.start_pose)
+            ros.move_to(cell_pose(world, 0, 1))
+            ros.move_to(cell_pose(world, 0, 0))
+            ids += list(ros.navigator._handles)
+        finally:
+            ros.close()
+    assert len(ids) == len(set(ids)) == 4
+
+
+# ------------------------------------------------------------------------------------- 9: outcomes
+def test_every_kind_of_failed_move_names_its_outcome(world: World, emu: RobotEmulator) -> None:
+    ros = backend(world, emu, goal_timeout_s=0.3, reconnect_budget_s=2.0)
+    try:
+        ros.reset(world.case.start_pose)
+        seen = {"off_field": ros.move_to(cell_pose(world, -1, 0))}  # south of the start
+        seen["refused"] = ros.move_to(cell_pose(world, 2, 0))  # 2 m away: beyond max_goal_distance_m
+        emu.faults.abort_goals = True
+        seen["aborted"] = ros.move_to(cell_pose(world, 0, 1))
+        emu.faults.abort_goals, emu.faults.hang_goals = False, True
+        seen["timeout"] = ros.move_to(cell_pose(world, 0, 1))
+        emu.faults.drop_after_goals, emu.faults.down_s = emu.goals_received + 1, 0.2
+        seen["disconnected"] = ros.move_to(cell_pose(world, 0, 1))
+        emu.faults.hang_goals = False
+        seen["reached"] = ros.move_to(cell_pose(world, 0, 1))
+        assert ros.move_to(cell_pose(world, 0, 2)).reached
+        seen["blocked"] = ros.move_to(cell_pose(world, 0, 3))  # obstacle O1's cell
+    finally:
+        ros.close()
+    assert set(seen) == set(OUTCOMES) - {"nav_failed"}  # nav_failed: the simulators' modelled failure
+    for outcome, result in seen.items():
+        assert result.outcome == outcome, (outcome, result.message)
+        assert result.reached == (outcome == "reached")
