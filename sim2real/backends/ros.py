@@ -115,8 +115,8 @@ class RosBackend:
                     raise RobotUnavailable(f"{why} ({self.link.where}){self.link.bridge_said()}")
         if why := self.navigator.wait_for_server(p.connect_timeout_s):
             raise RobotUnavailable(
-                f"no navigation action server {p.action_name} ({p.action_type}) behind {self.link.where}: {why}. "
-                f"Is the navigation stack running?{self.link.bridge_said()}"
+                f"no navigation action server {p.action_name} ({p.action_type}) behind {self.link.where}: {why}"
+                f"{self.link.bridge_said()}"
             )
 
     # ----------------------------------------------------------------------------------------- Backend protocol

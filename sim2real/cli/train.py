@@ -210,8 +210,8 @@ def run(cfg: DictConfig, run_dir: Path, resume: bool) -> int:
                 return err.exit_code
             _discard_run_dir(run_dir)
             print(
-                f"sim2real-train: {err.reason}; no episode had finished, so nothing was recorded and the run dir "
-                "was removed. Start the run again once that is fixed",
+                f"sim2real-train: {err.reason}; no episode had finished, so nothing was recorded (the run dir is "
+                "removed): start the run again",
                 file=sys.stderr,
             )
             return err.exit_code

@@ -108,7 +108,8 @@ class Ros1ActionNavigator:
         since = time.monotonic()
         if self.status.wait_for(lambda item: item.arrived >= since - 1.0, timeout_s) is not None:
             return ""
-        return f"no status message on {self.params.action_name}/status within {timeout_s} s"
+        where = f"{self.params.action_name}/status"
+        return f"no status message on {where} within {timeout_s} s: is the navigation stack running?"
 
     def send(self, target: dict[str, Any]) -> GoalHandle:
         handle = GoalHandle(_new_goal_id("goal"), time.time())
@@ -193,7 +194,7 @@ class Nav2Navigator:
             if time.monotonic() >= deadline:
                 if reply is None:
                     return f"rosapi did not answer {rosapi.ACTION_SERVERS_SERVICE} within {timeout_s} s"
-                return f"no action server {self.params.action_name} (the bridge lists {reply.values})"
+                return f"no action server {self.params.action_name} (the bridge lists {reply.values}): is Nav2 running?"
             time.sleep(0.2)
 
     def send(self, target: dict[str, Any]) -> GoalHandle:

@@ -68,9 +68,9 @@ def recorded_run(run_dir: Path) -> str:
     run_dir = Path(run_dir)
     episodes, checkpoint = (run_dir / name for name in RECORD_NAMES)
     if checkpoint.is_file():
-        return f"a checkpoint ({checkpoint})"
+        return f"{checkpoint.name} and {finished_rows(episodes)} finished episode(s)"
     if rows := finished_rows(episodes):
-        return f"{rows} finished episode(s) ({episodes})"
+        return f"{rows} finished episode(s) in {episodes.name}"
     return ""
 
 
