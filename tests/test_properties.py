@@ -37,9 +37,15 @@ SOME = settings(
     max_examples=60, deadline=None, database=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 
-coord = st.floats(-10, 10, allow_nan=False)
-size = st.floats(0.05, 4, allow_nan=False)
-angle = st.floats(-math.pi, math.pi, allow_nan=False)
+
+def num(low: float, high: float) -> st.SearchStrategy[float]:
+    """Finite floats in [low, high], no subnormals: Deep PILCO's tests turn on flush-to-zero for the process."""
+    return st.floats(low, high, allow_nan=False, allow_infinity=False, allow_subnormal=False)
+
+
+coord = num(-10, 10)
+size = num(0.05, 4)
+angle = num(-math.pi, math.pi)
 
 
 @st.composite
@@ -50,7 +56,7 @@ def rects(draw, name: str = "r") -> Rect:
 
 # ------------------------------------------------------------------------------------- geometry
 @SOME
-@given(rects(), rects(), st.floats(0, 2))
+@given(rects(), rects(), num(0, 2))
 def test_rect_overlap_is_symmetric_and_inflating_keeps_what_was_inside(a: Rect, b: Rect, margin: float) -> None:
     assert a.overlaps(b) == b.overlaps(a)
     assert a.overlaps(a)
@@ -72,7 +78,7 @@ def test_box_corners_have_the_sides_and_centre_asked_for(x: float, y: float, yaw
 
 
 @SOME
-@given(coord, coord, angle, size, size, angle, st.floats(0.01, 0.99))
+@given(coord, coord, angle, size, size, angle, num(0.01, 0.99))
 def test_points_inside_a_box_are_inside_its_polygon(x, y, yaw, length, width, direction, fraction):
     """A point a fraction of the way from the centre to the border (along any direction) lies inside."""
     c = box_corners(x, y, yaw, length, width)
@@ -84,7 +90,7 @@ def test_points_inside_a_box_are_inside_its_polygon(x, y, yaw, length, width, di
 
 # ------------------------------------------------------------------------------------- ray casting
 @SOME
-@given(coord, coord, angle, size, size, st.floats(-20, 20), st.floats(-20, 20), angle)
+@given(coord, coord, angle, size, size, num(-20, 20), num(-20, 20), angle)
 def test_a_ray_hit_lies_on_the_box_border_and_nothing_before_it_is_inside(bx, by, yaw, length, width, ox, oy, ray):
     boxes = Boxes.from_corners([box_corners(bx, by, yaw, length, width)])
     corners = box_corners(bx, by, yaw, length, width)
@@ -108,7 +114,7 @@ def test_a_ray_hit_lies_on_the_box_border_and_nothing_before_it_is_inside(bx, by
 
 
 @FEW
-@given(st.floats(0.3, 7.7), st.floats(0.3, 4.7), angle)
+@given(num(0.3, 7.7), num(0.3, 4.7), angle)
 def test_rays_from_inside_the_field_stop_at_the_walls(x: float, y: float, yaw: float) -> None:
     arena = arena_from_spec("empty", [8.0, 5.0], {})
     scene, _ = world_scene(arena, [])
@@ -123,7 +129,7 @@ def test_rays_from_inside_the_field_stop_at_the_walls(x: float, y: float, yaw: f
 
 # ------------------------------------------------------------------------------------- the grid
 @FEW
-@given(st.floats(0.3, 2.0), st.floats(0.2, 0.9), st.floats(0.2, 0.9))
+@given(num(0.3, 2.0), num(0.2, 0.9), num(0.2, 0.9))
 def test_grid_cells_round_trip_and_free_cells_hold_the_robot(cell_size: float, length: float, width: float) -> None:
     arena = arena_from_spec("field", [8.0, 5.0], {"O": [3.0, 2.0, 4.0, 2.5]})
     try:
@@ -163,7 +169,7 @@ def test_shortest_paths_are_free_neighbour_steps_and_reachability_is_symmetric(d
 
 # ------------------------------------------------------------------------------------- detection
 @FEW
-@given(st.floats(0.6, 7.4), st.floats(0.6, 4.4), angle)
+@given(num(0.6, 7.4), num(0.6, 4.4), angle)
 def test_an_empty_field_shows_no_enemy_from_any_pose(x: float, y: float, yaw: float) -> None:
     """No gap anywhere: the scan is one closed ring, the room itself (it used to give a phantom enemy)."""
     arena = arena_from_spec("empty", [8.0, 5.0], {})
@@ -174,7 +180,7 @@ def test_an_empty_field_shows_no_enemy_from_any_pose(x: float, y: float, yaw: fl
 
 
 @FEW
-@given(st.floats(1.2, 6.8), st.floats(1.2, 3.8), angle, st.floats(1.2, 2.5), angle, angle)
+@given(num(1.2, 6.8), num(1.2, 3.8), angle, num(1.2, 2.5), angle, angle)
 def test_one_enemy_in_an_empty_field_is_found_near_its_centre(x, y, yaw, distance, bearing, enemy_yaw) -> None:
     ex, ey = x + distance * math.cos(bearing), y + distance * math.sin(bearing)
     assume(0.8 < ex < 7.2 and 0.8 < ey < 4.2)
@@ -297,23 +303,23 @@ def test_any_non_finite_number_is_refused_naming_its_full_key(key, value: float)
 
 
 OUT_OF_RANGE = [  # (section, path, strategy of invalid values)
-    ("backend", ("real_time_factor",), st.floats(-1e6, 0)),
-    ("backend", ("nav_failure_prob",), st.floats(1.0001, 1e6) | st.floats(-1e6, -1e-6)),
-    ("backend", ("speed_mps",), st.floats(-1e6, 0)),
-    ("backend", ("stop_noise",), st.floats(-1e6, -1e-9)),
-    ("backend", ("refused_move_s",), st.floats(-1e6, -1e-9)),
-    ("backend", ("lidar", "dropout"), st.floats(1.0, 10) | st.floats(-10, -1e-9)),
-    ("backend", ("lidar", "fov_deg"), st.floats(360.0001, 1e4) | st.floats(-1e4, 0)),
+    ("backend", ("real_time_factor",), num(-1e6, 0)),
+    ("backend", ("nav_failure_prob",), num(1.0001, 1e6) | num(-1e6, -1e-6)),
+    ("backend", ("speed_mps",), num(-1e6, 0)),
+    ("backend", ("stop_noise",), num(-1e6, -1e-9)),
+    ("backend", ("refused_move_s",), num(-1e6, -1e-9)),
+    ("backend", ("lidar", "dropout"), num(1.0, 10) | num(-10, -1e-9)),
+    ("backend", ("lidar", "fov_deg"), num(360.0001, 1e4) | num(-1e4, 0)),
     ("backend", ("lidar", "beams"), st.integers(-100, 2)),
-    ("detection", ("max_radius",), st.floats(-1e3, -1e-9)),
+    ("detection", ("max_radius",), num(-1e3, -1e-9)),
     ("detection", ("min_points",), st.integers(-10, 1)),
-    ("arena", ("cell_size",), st.floats(-1e3, 0)),
-    ("algo dqn", ("lr",), st.floats(-1e3, 0)),
-    ("algo dqn", ("gamma",), st.floats(1.0001, 1e3) | st.floats(-1e3, -1e-9)),
-    ("algo dqn", ("eps_train",), st.floats(1.0001, 1e3) | st.floats(-1e3, -1e-9)),
+    ("arena", ("cell_size",), num(-1e3, 0)),
+    ("algo dqn", ("lr",), num(-1e3, 0)),
+    ("algo dqn", ("gamma",), num(1.0001, 1e3) | num(-1e3, -1e-9)),
+    ("algo dqn", ("eps_train",), num(1.0001, 1e3) | num(-1e3, -1e-9)),
     ("algo dqn", ("buffer_size",), st.integers(-1000, 0)),
-    ("backend ros", ("goal_timeout_s",), st.floats(-1e6, 0)),
-    ("backend ros", ("min_valid_ranges",), st.floats(1.0001, 10) | st.floats(-10, -1e-9)),
+    ("backend ros", ("goal_timeout_s",), num(-1e6, 0)),
+    ("backend ros", ("min_valid_ranges",), num(1.0001, 10) | num(-10, -1e-9)),
     ("backend ros", ("port",), st.integers(65536, 10**6) | st.integers(-10, 0)),
     ("case", ("episode_length",), st.integers(-100, 0)),
     ("train", ("episodes",), st.integers(-100, 0)),
