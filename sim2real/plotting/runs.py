@@ -205,9 +205,9 @@ def _drop_duplicates(table: pd.DataFrame, key: tuple[str, ...], path: Path, warn
 
 
 def _is_arena_run(config: dict[str, Any]) -> bool:
-    """A run of the arena problem (rewards 0/1 per iteration), not of another Gymnasium task."""
+    """A run of the arena problem (rewards 0/1 per iteration), not of a Gymnasium task (``task.env_id`` set)."""
     task = config.get("task")
-    return not task or (isinstance(task, dict) and task.get("name") in (None, "arena"))
+    return not (isinstance(task, dict) and task.get("env_id"))
 
 
 def _drop_impossible_rewards(table: pd.DataFrame, path: Path, warn: list[str]) -> pd.DataFrame:
