@@ -154,8 +154,6 @@ class RosBackend:
         if outcome != "reached" and math.hypot(pose.x - goal.x, pose.y - goal.y) <= self.params.reset_tolerance_m:
             outcome = "reached"
             message += f"; the robot is within {self.params.reset_tolerance_m} m of the goal: counted as reached"
-        if outcome != "reached":
-            LOG.info("move to (%.2f, %.2f) m failed (%s): %s", goal.x, goal.y, outcome, message)
         reached = outcome == "reached"
         return MoveOutcome(scan, pose, time.monotonic() - began, reached, message, outcome=outcome)
 
