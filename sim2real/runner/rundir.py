@@ -44,7 +44,8 @@ def hold_run_dir(run_dir: Path) -> Iterator[None]:
     Raises:
         RunDirInUse: another live process holds it; nothing in the run dir was touched.
     """
-    lock_path = Path(run_dir) / LOCK_NAME
+    # one FileLock per absolute path: flock locks an open file, so a second handle in this process would conflict
+    lock_path = Path(os.path.abspath(run_dir)) / LOCK_NAME
     lock = FileLock(lock_path, timeout=0, is_singleton=True)
     try:
         lock.acquire()
