@@ -41,9 +41,9 @@ class EmulatorFaults:
     def __post_init__(self) -> None:
         if self.drop_after_goals < 0:
             raise ValueError(f"faults.drop_after_goals = {self.drop_after_goals} must not be negative")
-        if self.down_s < 0:
-            raise ValueError(f"faults.down_s = {self.down_s} must not be negative")
+        if not self.down_s >= 0:  # NaN-safe; inf is allowed (never comes back)
+            raise ValueError(f"faults.down_s = {self.down_s} must not be negative (inf: never comes back)")
         if not 0 <= self.nan_fraction <= 1:
             raise ValueError(f"faults.nan_fraction = {self.nan_fraction} must lie in [0, 1]")
-        if self.latency_s < 0:
-            raise ValueError(f"faults.latency_s = {self.latency_s} must not be negative")
+        if not 0 <= self.latency_s < float("inf"):
+            raise ValueError(f"faults.latency_s = {self.latency_s} must be a finite, non-negative number of seconds")
