@@ -3,12 +3,15 @@
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import pytest
 
 os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # before anything imports numba (tianshou)
+# hypothesis keeps its example database and caches in ./.hypothesis by default: tests write only to temporary dirs
+os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", os.path.join(tempfile.gettempdir(), "sim2real-hypothesis"))
 
 TRAIN = [sys.executable, "-c", "from sim2real.cli.train import main; main()"]
 

@@ -275,6 +275,7 @@ def _float_fields(cls: type, values: dict, prefix: str) -> list[tuple[str, ...]]
 
 
 FLOAT_KEYS = [(section, path) for section, (cls, values) in PARAMS.items() for path in _float_fields(cls, values, "")]
+INF_ALLOWED = {"detection.max_radius"}  # fields declared with metadata allow_inf
 
 
 def _with(values: dict, path: tuple[str, ...], value: object) -> dict:
@@ -290,16 +291,22 @@ def test_every_params_class_has_float_fields_to_check() -> None:
     assert len(FLOAT_KEYS) > 60  # the generic check covers every float of every section (PilcoParams included)
 
 
-@SOME
-@given(st.sampled_from(FLOAT_KEYS), st.sampled_from([math.nan, math.inf, -math.inf]))
-def test_any_non_finite_number_is_refused_naming_its_full_key(key, value: float) -> None:
-    section, path = key
-    cls, values = PARAMS[section]
-    name = section.split()[0]
-    full_key = ".".join((name, *path))
-    with pytest.raises(ConfigError) as refused:
-        build_params(cls, _with(values, path, value), name)
-    assert f"{full_key} = {value} must be a finite number" in str(refused.value)
+def test_every_non_finite_number_is_refused_naming_its_full_key() -> None:
+    """Every float field of every params class (all of them, not a sample), with NaN, inf and -inf."""
+    for section, path in FLOAT_KEYS:
+        cls, values = PARAMS[section]
+        name = section.split()[0]
+        full_key = ".".join((name, *path))
+        for value in (math.nan, math.inf, -math.inf):
+            if math.isinf(value) and full_key in INF_ALLOWED:  # declared allow_inf: only its own range applies
+                try:
+                    build_params(cls, _with(values, path, value), name)
+                except ConfigError as err:
+                    assert full_key in str(err)
+                continue
+            with pytest.raises(ConfigError) as refused:
+                build_params(cls, _with(values, path, value), name)
+            assert f"{full_key} = {value} must be a finite number" in str(refused.value), (full_key, value)
 
 
 OUT_OF_RANGE = [  # (section, path, strategy of invalid values)
