@@ -10,6 +10,12 @@ size: [8.0, 5.0]
 cell_size: 1.0
 # When set, obstacles and bounds come from this ROS map_server YAML instead of the lists below.
 map_yaml: null
+map_offset: [0.0, 0.0]     # with map_yaml: the map frame is the field frame shifted by this, metres
+# Grid placement: null derives it from the field (whole cells that fit, placed by grid_align: centre or
+# lower_left); grid_origin [x, y] (m, lower-left corner of cell (0, 0)) and grid_shape [n_rows, n_cols] fix it.
+grid_origin: null
+grid_shape: null
+grid_align: centre
 robot_size: [0.60, 0.45]   # footprint length (along x at yaw 0) x width, metres
 enemy_size: [0.60, 0.45]   # enemy robots (the paper used boxes of the robot's size)
 obstacles:

@@ -82,6 +82,20 @@ class Arena:
         return None
 
 
+def translated(arena: Arena, dx: float, dy: float) -> Arena:
+    """The same arena moved by (dx, dy) metres: bounds, obstacles and zones (e.g. a ROS map into the field frame)."""
+
+    def move(rect: Rect) -> Rect:
+        return Rect(rect.x_min + dx, rect.y_min + dy, rect.x_max + dx, rect.y_max + dy, rect.name)
+
+    return Arena(
+        name=arena.name,
+        bounds=move(arena.bounds),
+        obstacles=tuple(move(r) for r in arena.obstacles),
+        zones=tuple(move(z) for z in arena.zones),
+    )
+
+
 def _rect_from_list(values: object, where: str) -> Rect:
     if not isinstance(values, list | tuple) or len(values) != 4:
         raise ArenaError(f"{where} must be [x_min, y_min, x_max, y_max] in metres, got {values!r}")

@@ -6,32 +6,51 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from sim2real.world.arena import Arena, ArenaError, arena_from_spec
+from sim2real.world.arena import Arena, ArenaError, arena_from_spec, translated
 from sim2real.world.case import Case, check_case_in_arena
-from sim2real.world.grid import Grid
+from sim2real.world.grid import GRID_ALIGNS, Grid
 from sim2real.world.rosmap import load_ros_map
 
 
 @dataclass
 class ArenaParams:
-    """An arena description (``conf/arena/*.yaml``): see conf/arena/icra2019.yaml for each field."""
+    """An arena description (``conf/arena/*.yaml``): see conf/arena/icra2019.yaml for each field.
+
+    Grid placement: ``grid_origin`` (field frame, metres: the lower-left corner of cell (0, 0)) and
+    ``grid_shape`` ([n_rows, n_cols]) fix the decision grid; null derives them from the field (whole cells that
+    fit, placed by ``grid_align``: ``centre`` or ``lower_left``). ``map_offset``: with ``map_yaml``, the ROS map's
+    frame is the field frame shifted by this (metres; the RoboRTS map of the ICRA 2019 field: [0.10, 0.10]), so
+    the map is moved back by it and everything stays in the field frame.
+    """
 
     name: str = "icra2019"
     size: list[float] = field(default_factory=lambda: [8.0, 5.0])
     cell_size: float = 1.0
     map_yaml: str | None = None
+    map_offset: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    grid_origin: list[float] | None = None
+    grid_shape: list[int] | None = None
+    grid_align: str = "centre"
     robot_size: list[float] = field(default_factory=lambda: [0.60, 0.45])
     enemy_size: list[float] = field(default_factory=lambda: [0.60, 0.45])
     obstacles: dict[str, list[float]] = field(default_factory=dict)
     zones: dict[str, list[float]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.cell_size <= 0:
+        if not self.cell_size > 0:
             raise ValueError(f"arena.cell_size = {self.cell_size} must be positive (metres)")
         for key in ("robot_size", "enemy_size"):
             value = list(getattr(self, key))
-            if len(value) != 2 or min(value) <= 0:
+            if len(value) != 2 or not all(v > 0 for v in value):
                 raise ValueError(f"arena.{key} = {value} must be [length, width] in metres, both positive")
+        for key in ("map_offset", "grid_origin"):
+            value = getattr(self, key)
+            if value is not None and (len(value) != 2 or not all(abs(float(v)) < float("inf") for v in value)):
+                raise ValueError(f"arena.{key} = {list(value)} must be [x, y] in metres, both finite")
+        if self.grid_shape is not None and (len(self.grid_shape) != 2 or not all(n >= 1 for n in self.grid_shape)):
+            raise ValueError(f"arena.grid_shape = {list(self.grid_shape)} must be [n_rows, n_cols], both at least 1")
+        if self.grid_align not in GRID_ALIGNS:
+            raise ValueError(f"arena.grid_align = {self.grid_align!r} must be one of {list(GRID_ALIGNS)}")
 
 
 @dataclass(frozen=True)
@@ -46,10 +65,25 @@ class World:
 
 
 def make_arena(params: ArenaParams) -> Arena:
-    """The arena from its rectangles, or from a ROS map when ``map_yaml`` is set."""
+    """The arena from its rectangles, or from a ROS map (moved into the field frame) when ``map_yaml`` is set."""
     if params.map_yaml:
-        return load_ros_map(params.map_yaml, name=params.name)
+        arena = load_ros_map(params.map_yaml, name=params.name)
+        dx, dy = (float(v) for v in params.map_offset)
+        return translated(arena, -dx, -dy) if dx or dy else arena
     return arena_from_spec(params.name, params.size, params.obstacles, params.zones)
+
+
+def make_grid(arena: Arena, params: ArenaParams, extra_boxes: tuple = ()) -> Grid:
+    """The decision grid of ``arena`` as ``params`` places it (see :class:`ArenaParams`)."""
+    return Grid(
+        arena,
+        params.cell_size,
+        (float(params.robot_size[0]), float(params.robot_size[1])),
+        tuple(extra_boxes),
+        origin=None if params.grid_origin is None else (float(params.grid_origin[0]), float(params.grid_origin[1])),
+        cells=None if params.grid_shape is None else (int(params.grid_shape[0]), int(params.grid_shape[1])),
+        align=params.grid_align,
+    )
 
 
 def make_world(arena_params: ArenaParams, case: Case) -> World:
@@ -58,12 +92,17 @@ def make_world(arena_params: ArenaParams, case: Case) -> World:
     enemy_size = (float(arena_params.enemy_size[0]), float(arena_params.enemy_size[1]))
     robot_size = (float(arena_params.robot_size[0]), float(arena_params.robot_size[1]))
     check_case_in_arena(case, arena, enemy_size)
-    grid = Grid(arena, arena_params.cell_size, robot_size, tuple(case.enemy_boxes(enemy_size)))
+    grid = make_grid(arena, arena_params, tuple(case.enemy_boxes(enemy_size)))
     start_cell = grid.cell_of(*case.start)
     if not grid.is_free(start_cell):
+        where = (
+            f"which is blocked for a {robot_size[0]} x {robot_size[1]} m robot in"
+            if grid.in_grid(start_cell)
+            else "which lies outside"
+        )
         raise ArenaError(
-            f"case.start = {list(case.start)} falls in cell {start_cell}, which is blocked for a "
-            f"{robot_size[0]} x {robot_size[1]} m robot at arena.cell_size = {arena_params.cell_size} m"
+            f"case.start = {list(case.start)} falls in cell {start_cell}, {where} {grid.describe()} "
+            "(arena.grid_origin and arena.grid_shape place the grid explicitly)"
         )
     return World(arena, case, grid, robot_size, enemy_size)
 

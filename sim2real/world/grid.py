@@ -1,9 +1,11 @@
 """The decision grid over the field: cells, free and blocked cells, 4-neighbour moves, shortest paths.
 
-A cell is addressed as (row, col): row counts up along y, col along x, both from the field's lower-left corner.
-The grid is centred in the field when the field is not a whole number of cells. A cell is blocked when the
-robot's footprint (length along x, yaw 0) centred on it leaves the field or overlaps a known obstacle or an
-extra box (an enemy).
+A cell is addressed as (row, col): row counts up along y, col along x, from the grid's lower-left corner.
+By default the grid holds as many whole cells as fit in the field and is centred in it (``align="centre"``) or
+starts at the field's lower-left corner (``align="lower_left"``); ``origin`` (the map-frame corner of cell (0, 0))
+and ``cells`` (rows, cols) fix it explicitly, e.g. to keep the nominal 8 x 5 grid on a ROS map that decodes a
+few centimetres short. A cell is blocked when the robot's footprint (length along x, yaw 0) centred on it leaves
+the field or overlaps a known obstacle or an extra box (an enemy).
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ MOVES: tuple[Cell, ...] = ((0, 1), (1, 0), (0, -1), (-1, 0))
 MOVE_NAMES: tuple[str, ...] = ("east", "north", "west", "south")
 #: Most cells a grid may have: set-up (free cells, the oracle's visibility map) costs about 0.1 ms per cell.
 MAX_CELLS = 100_000
+#: Where a grid without an explicit origin sits in the field.
+GRID_ALIGNS: tuple[str, ...] = ("centre", "lower_left")
 
 
 @dataclass(frozen=True)
@@ -31,20 +35,27 @@ class Grid:
     """Cells of ``cell_size`` metres over ``arena``, blocked for a ``footprint`` (length x width, metres) robot.
 
     ``extra_boxes`` are corner arrays (4, 2) of further obstacles, for example the enemy robots of a case.
+    ``origin`` (map frame, metres) and ``cells`` (n_rows, n_cols) fix the grid's placement and size; None derives
+    them from the field (whole cells that fit, placed by ``align``: one of :data:`GRID_ALIGNS`).
     """
 
     arena: Arena
     cell_size: float
     footprint: tuple[float, float]
     extra_boxes: tuple[np.ndarray, ...] = ()
+    origin: tuple[float, float] | None = None
+    cells: tuple[int, int] | None = None
+    align: str = "centre"
 
     def __post_init__(self) -> None:
-        if self.cell_size <= 0:
+        if not self.cell_size > 0:
             raise ArenaError(f"arena.cell_size = {self.cell_size} must be positive (metres)")
+        if self.align not in GRID_ALIGNS:
+            raise ArenaError(f"arena.grid_align = {self.align!r} must be one of {list(GRID_ALIGNS)}")
         if self.n_rows < 1 or self.n_cols < 1:
             raise ArenaError(
-                f"arena.cell_size = {self.cell_size} m is larger than the {self.arena.width} x "
-                f"{self.arena.height} m field"
+                f"arena.cell_size = {self.cell_size} m is larger than the {self.arena.width:g} x "
+                f"{self.arena.height:g} m field"
             )
         if self.n_rows * self.n_cols > MAX_CELLS:
             smallest = float(np.sqrt(self.arena.width * self.arena.height / MAX_CELLS))
@@ -56,15 +67,19 @@ class Grid:
         if not self.free.any():
             raise ArenaError(
                 f"arena.cell_size = {self.cell_size} m leaves no free cell for a "
-                f"{self.footprint[0]} x {self.footprint[1]} m robot"
+                f"{self.footprint[0]} x {self.footprint[1]} m robot in {self.describe()}"
             )
 
     @property
     def n_cols(self) -> int:
+        if self.cells is not None:
+            return int(self.cells[1])
         return int(np.floor(self.arena.width / self.cell_size + 1e-9))
 
     @property
     def n_rows(self) -> int:
+        if self.cells is not None:
+            return int(self.cells[0])
         return int(np.floor(self.arena.height / self.cell_size + 1e-9))
 
     @property
@@ -73,10 +88,25 @@ class Grid:
 
     @cached_property
     def _offset(self) -> tuple[float, float]:
+        """Map-frame corner (x, y) of cell (0, 0), metres."""
+        if self.origin is not None:
+            return (float(self.origin[0]), float(self.origin[1]))
         b = self.arena.bounds
+        if self.align == "lower_left":
+            return (b.x_min, b.y_min)
         return (
             b.x_min + 0.5 * (self.arena.width - self.n_cols * self.cell_size),
             b.y_min + 0.5 * (self.arena.height - self.n_rows * self.cell_size),
+        )
+
+    def describe(self) -> str:
+        """The grid as a user sees it in an error message: size, cells, origin and the field it covers."""
+        ox, oy = self._offset
+        b = self.arena.bounds
+        return (
+            f"the {self.n_cols} x {self.n_rows} grid (cols x rows) of {self.cell_size:g} m cells with cell (0, 0)'s "
+            f"lower-left corner at ({ox:.3f}, {oy:.3f}) on the field x {b.x_min:.3f}..{b.x_max:.3f}, "
+            f"y {b.y_min:.3f}..{b.y_max:.3f} m"
         )
 
     def centre(self, cell: Cell) -> tuple[float, float]:
