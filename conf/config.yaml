@@ -7,6 +7,7 @@ defaults:
   - case: 1v2
   - optional backend_schema@backend: ${backend}
   - backend: sim
+  - gap: null            # gap=none|mild|strong: the reality gap of a simulated backend (backend.gap.*)
   - detection: default
   - optional algo_schema@algo: ${algo}
   - algo: pilco

@@ -3,15 +3,24 @@
 Visibility is computed from the noise-free simulator: an enemy counts as visible from a cell when at least
 ``min_points`` noise-free beams from the cell centre hit it. A move into a blocked or off-field cell leaves the
 robot in place, exactly as the backends do, so "staying" against a wall is a legal way to hold a good cell.
+
+On a field with a reality gap (:func:`solve_field`) the reward of a cell is what the robot's own detector counts
+on the noise-free scan it takes there: from where it really stops (the cell centre minus the fixed localisation
+error), with the field's true LiDAR mount and range bias, seen through the nominal map and the pose it believes;
+moves the field blocks leave the robot in place. With no gap this equals the visibility oracle (tested on the
+packaged cases).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from sim2real.backends.gap import Field
 from sim2real.backends.sim import visible_enemies, world_scene
+from sim2real.sensing.detection import DetectionParams, detect_enemies
 from sim2real.sensing.lidar import LidarSpec, simulate_scan
 from sim2real.sensing.scan import Pose2D
 from sim2real.world.build import World
@@ -78,3 +87,51 @@ def solve_visibility(world: World, visible: np.ndarray) -> OracleResult:
 def solve_case(world: World, lidar: LidarSpec, min_points: int = 3) -> OracleResult:
     """The oracle for a world: optimal reward of one episode of ``world.case.episode_length`` moves."""
     return solve_visibility(world, visibility_map(world, lidar, min_points))
+
+
+def field_detection_map(world: World, field: Field, lidar: LidarSpec, detection: DetectionParams) -> np.ndarray:
+    """Enemies the detector counts per cell (n_rows, n_cols) on the noise-free scan of ``field``; -1 where the
+    robot cannot stand (blocked in the nominal grid or on the field).
+
+    Args:
+        world: the nominal world (its arena is the map the detector knows).
+        field: the drawn field (:func:`sim2real.backends.gap.draw_field`).
+        lidar: the nominal LiDAR mount the detector assumes.
+        detection: the detector's settings.
+    """
+    counts = np.full(world.grid.shape, -1, dtype=int)
+    e = field.localisation
+    for cell in field.nav_grid.free_cells():
+        x, y = world.grid.centre(cell)
+        truth = Pose2D(x - e.dx, y - e.dy, -e.dyaw)
+        scan, _ = simulate_scan(field.lidar, truth, field.scene, rng=None)
+        if field.range_bias_m:
+            scan = replace(scan, ranges=scan.ranges + field.range_bias_m)
+        counts[cell] = detect_enemies(scan, Pose2D(x, y, 0.0), world.arena, lidar, detection).count
+    return counts
+
+
+def solve_field(world: World, field: Field, lidar: LidarSpec, detection: DetectionParams) -> OracleResult:
+    """The best possible episode on a field with a reality gap (see the module docstring)."""
+    reward = (field_detection_map(world, field, lidar, detection) == world.case.target).astype(float)
+    start = world.grid.cell_of(*world.case.start)
+    return optimal_episode(field.nav_grid, reward, start, world.case.episode_length)
+
+
+def expected_reward_map(
+    world: World, probe: Callable[[Cell], bool], cells: list[Cell], scans_per_cell: int
+) -> np.ndarray:
+    """Fraction of ``scans_per_cell`` probes per cell that earn the reward (n_rows, n_cols); 0 elsewhere.
+
+    ``probe(cell)`` senses once in ``cell`` with every noise of the backend and returns whether the detector counted
+    the case's target (:meth:`sim2real.envs.arena_env.ArenaEnv.expected_optimum` builds it).
+    """
+    probability = np.zeros(world.grid.shape)
+    for cell in cells:
+        probability[cell] = np.mean([probe(cell) for _ in range(scans_per_cell)])
+    return probability
+
+
+def solve_expected(world: World, grid: Grid, probability: np.ndarray) -> OracleResult:
+    """The episode with the highest expected reward, per-cell reward probabilities ``probability``."""
+    return optimal_episode(grid, probability, world.grid.cell_of(*world.case.start), world.case.episode_length)

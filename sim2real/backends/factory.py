@@ -20,7 +20,9 @@ def make_backend(
     if kind == "sim":
         params = build_params(SimParams, values, "backend")
         boxes = world.case.enemy_boxes(world.enemy_size)
-        backend = instance or SimBackend(world.arena, world.grid, boxes, params, detection.min_points)
+        backend = instance or SimBackend(
+            world.arena, world.grid, boxes, params, detection.min_points, start_xy=tuple(world.case.start)
+        )
         return backend, params
     if kind == "ros":
         from sim2real.backends.ros import RosBackend, RosParams  # needs roslibpy; imported only when used

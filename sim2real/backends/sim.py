@@ -5,6 +5,10 @@ random factor (1 + ``time_jitter`` x N(0, 1)), floored at planning + settling. A
 or off the field: the robot stays) costs ``refused_move_s`` times the same factor, or planning + settling when
 that is null. Execution wall time is the robot clock divided by ``real_time_factor`` (the paper's Gazebo: 2.4;
 the real robot: 1).
+
+Reality gap (``params.gap``, :mod:`sim2real.backends.gap`): the robot drives, scans and is localised on a field
+drawn once from the gap's seed; the grid it is given and the detector keep the nominal arena. With no gap the
+field is the nominal world and the rows are those of the plain simulator.
 """
 
 from __future__ import annotations
@@ -14,6 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim2real.backends.base import MoveOutcome, Outcome
+from sim2real.backends.gap import draw_field, fails_on_field, field_scan, move_seconds, step_drift
+from sim2real.backends.gap_params import GapParams
 from sim2real.sensing.lidar import LidarSpec, simulate_scan
 from sim2real.sensing.scan import Pose2D
 from sim2real.world.arena import Arena
@@ -41,6 +47,7 @@ class SimParams:
             planning_s + settle_s (the planner is asked and fails, the robot settles and scans: 6 s). The real-robot
             backend refuses such goals itself and only reads fresh sensor data (about 0.1 s): set 0.1 to compare.
         lidar: the simulated LiDAR.
+        gap: the reality gap between the nominal arena and the field this robot drives on (none by default).
     """
 
     kind: str = "sim"
@@ -56,6 +63,7 @@ class SimParams:
     time_jitter: float = 0.0
     refused_move_s: float | None = None
     lidar: LidarSpec = field(default_factory=LidarSpec)
+    gap: GapParams = field(default_factory=GapParams)
 
     def __post_init__(self) -> None:
         if self.real_time_factor <= 0:
@@ -96,13 +104,25 @@ def world_scene(arena: Arena, enemy_boxes: list[np.ndarray]) -> tuple[Boxes, int
     return static + Boxes.from_corners(enemy_boxes), len(static)
 
 
+#: Second entropy word of the per-episode generator of the gap's per-scan and per-move draws.
+_GAP_STREAM = 0x6A9
+
+
 class SimBackend:
-    """A robot on ``grid`` among ``enemy_boxes``; a deterministic function of its seed."""
+    """A robot on ``grid`` among ``enemy_boxes``, on the field of ``params.gap``; a deterministic function of its
+    seed (and the gap's seed). ``start_xy``: the case's start, which the gap's extra boxes keep clear of."""
 
     measures_time = False
 
     def __init__(
-        self, arena: Arena, grid: Grid, enemy_boxes: list[np.ndarray], params: SimParams, min_points: int = 3
+        self,
+        arena: Arena,
+        grid: Grid,
+        enemy_boxes: list[np.ndarray],
+        params: SimParams,
+        min_points: int = 3,
+        *,
+        start_xy: tuple[float, float] | None = None,
     ) -> None:
         self.arena = arena
         self.grid = grid
@@ -110,19 +130,33 @@ class SimBackend:
         self.real_time_factor = params.real_time_factor
         self.n_enemies = len(enemy_boxes)
         self.min_points = min_points
-        self.scene, self._n_static = world_scene(arena, enemy_boxes)
+        self.field = draw_field(
+            params=params.gap,
+            arena=arena,
+            grid=grid,
+            enemy_boxes=enemy_boxes,
+            lidar=params.lidar,
+            start_xy=start_xy or grid.centre(grid.free_cells()[0]),
+        )
+        self.scene, self._n_static = self.field.scene, self.field.n_static
         self.rng = np.random.default_rng()
+        self.gap_rng = np.random.default_rng()
+        self._drift = np.zeros(2)
         self.true_pose = Pose2D(0.0, 0.0, 0.0)
 
     def reset(self, start: Pose2D, seed: int | None = None) -> MoveOutcome:
         if seed is not None:
             self.rng = np.random.default_rng(seed)
-        self.true_pose = start
+            self.gap_rng = np.random.default_rng([seed, _GAP_STREAM])
+        self._drift = np.zeros(2)  # re-localised at the start
+        ex, ey, eyaw = self._error()
+        self.true_pose = start if not (ex or ey or eyaw) else Pose2D(start.x - ex, start.y - ey, start.yaw - eyaw)
         return self._sense(robot_s=0.0, message="", outcome="reached")
 
     def move_to(self, goal: Pose2D) -> MoveOutcome:
         p = self.params
-        here = self.grid.cell_of(self.true_pose.x, self.true_pose.y)
+        ex, ey, _ = self._error()
+        here = self.grid.cell_of(self.true_pose.x + ex, self.true_pose.y + ey)  # the cell it was driven to
         target = self.grid.cell_of(goal.x, goal.y)
         one_move = abs(here[0] - target[0]) + abs(here[1] - target[1]) == 1
         path = [here, target] if one_move and self.grid.is_free(target) else self.grid.shortest_path(here, target)
@@ -131,24 +165,56 @@ class SimBackend:
             why = "outside the field" if outcome == "off_field" else "blocked"
             return self._sense(self._refused_duration(), f"goal cell {target} is {why}; the robot stays", outcome)
         length = (len(path) - 1) * self.grid.cell_size
-        if length > 0 and p.nav_failure_prob > 0 and self.rng.random() < p.nav_failure_prob:
+        on_field = self._field_path(here, target, path)
+        if on_field is None:
+            self.true_pose = self._stop_near(here)
+            why = f"navigation failed: the way to cell {target} is blocked on the field; the robot is back in its cell"
+            return self._sense(self._duration(0.5 * length), why, "nav_failed")
+        if length > 0 and (
+            (p.nav_failure_prob > 0 and self.rng.random() < p.nav_failure_prob)
+            or fails_on_field(self.field, self.gap_rng)
+        ):
             self.true_pose = self._stop_near(here)
             why = "navigation failed; the robot is back in its cell"
             return self._sense(self._duration(0.5 * length), why, "nav_failed")
         self.true_pose = self._stop_near(target, goal.yaw)
-        return self._sense(self._duration(length), "", "reached")
+        return self._sense(self._duration((len(on_field) - 1) * self.grid.cell_size), "", "reached")
 
     def close(self) -> None:
         pass
 
+    def sense_in(self, cell: tuple[int, int]) -> MoveOutcome:
+        """Put the robot where a move to ``cell`` would stop it (noise included) and sense, without any time or
+        navigation: the oracle's Monte Carlo probe of what the detector sees there."""
+        self.true_pose = self._stop_near(cell)
+        return self._sense(0.0, "", "reached")
+
+    def _error(self) -> tuple[float, float, float]:
+        """The localisation error now (estimate minus truth): the field's fixed bias plus this episode's drift."""
+        e = self.field.localisation
+        return e.dx + float(self._drift[0]), e.dy + float(self._drift[1]), e.dyaw
+
+    def _field_path(self, here: tuple[int, int], target: tuple[int, int], path: list) -> list | None:
+        """The path the robot really drives on the field (``path`` when the field agrees); None when it is blocked."""
+        nav = self.field.nav_grid
+        if all(nav.is_free(cell) for cell in path):
+            return path
+        return nav.shortest_path(here, target)
+
     def _stop_near(self, cell: tuple[int, int], yaw: float = 0.0) -> Pose2D:
+        """Where the robot really stops when sent to ``cell``: its centre minus the localisation error, plus noise."""
         x, y = self.grid.centre(cell)
         dx, dy = self.params.stop_noise * self.rng.standard_normal(2)
-        return Pose2D(x + dx, y + dy, yaw)
+        self._drift = step_drift(self.field, self._drift, self.gap_rng)
+        ex, ey, eyaw = self._error()
+        return Pose2D(x + dx - ex, y + dy - ey, yaw - eyaw)
 
     def _duration(self, length: float) -> float:
         p = self.params
-        base = p.planning_s + length / p.speed_mps + p.settle_s
+        travel = move_seconds(
+            planning_s=p.planning_s, travel_s=length / p.speed_mps, field=self.field, rng=self.gap_rng
+        )
+        base = travel + p.settle_s
         factor = 1.0 + p.time_jitter * self.rng.standard_normal() if p.time_jitter > 0 else 1.0
         return float(max(p.planning_s + p.settle_s, base * factor))
 
@@ -162,10 +228,12 @@ class SimBackend:
 
     def _sense(self, robot_s: float, message: str, outcome: Outcome) -> MoveOutcome:
         p = self.params
-        scan, hits = simulate_scan(p.lidar, self.true_pose, self.scene, self.rng)
+        scan, hits = simulate_scan(self.field.lidar, self.true_pose, self.scene, self.rng)
+        scan = field_scan(scan, self.field, self.gap_rng)
         ex, ey = p.localisation_noise * self.rng.standard_normal(2)
         eyaw = p.localisation_yaw_noise * self.rng.standard_normal()
+        bx, by, byaw = self._error()
         truth = self.true_pose
-        estimate = Pose2D(truth.x + ex, truth.y + ey, truth.yaw + eyaw)
+        estimate = Pose2D(truth.x + bx + ex, truth.y + by + ey, truth.yaw + byaw + eyaw)
         visible = visible_enemies(hits, self._n_static, self.n_enemies, self.min_points)
         return MoveOutcome(scan, estimate, robot_s, outcome == "reached", message, truth, visible, outcome)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import logging
 from collections.abc import Mapping
 from typing import Any, ClassVar
@@ -13,7 +14,14 @@ from gymnasium import spaces
 from sim2real.backends.base import Backend, MoveOutcome
 from sim2real.backends.factory import make_backend
 from sim2real.config.presets import build_params, preset
-from sim2real.oracle import OracleResult, solve_visibility, visibility_map
+from sim2real.oracle import (
+    OracleResult,
+    expected_reward_map,
+    solve_expected,
+    solve_field,
+    solve_visibility,
+    visibility_map,
+)
 from sim2real.sensing.detection import Detection, DetectionParams, detect_enemies
 from sim2real.sensing.scan import Pose2D
 from sim2real.world.arena import ArenaError
@@ -77,7 +85,13 @@ class ArenaEnv(gym.Env):
             backend_values, self.world, self.detection_params, backend_instance
         )
         self.lidar = self.backend_params.lidar
-        self.oracle = self._solve_oracle()
+        self.nominal_oracle = self._solve_oracle()
+        field = getattr(self.backend, "field", None)
+        gap_active = field is not None and field.params.active
+        #: the optimum of the world the robot really is in: the nominal one, or that of the gap's field
+        self.oracle = (
+            solve_field(self.world, field, self.lidar, self.detection_params) if gap_active else self.nominal_oracle
+        )
         if detection_slots < max(1, case_params.target):
             raise ArenaError(f"detection_slots = {detection_slots} must be at least case.target = {case_params.target}")
         self.slots = detection_slots
@@ -111,6 +125,25 @@ class ArenaEnv(gym.Env):
                 f"{list(self.world.case.start)} that sees case.target = {self.world.case.target} enemies"
             )
         return solve_visibility(self.world, visible)
+
+    def expected_optimum(self, scans_per_cell: int = 32, seed: int = 0) -> OracleResult:
+        """The best expected episodic reward under the backend's own noise (simulators with a ``field`` only).
+
+        Each reachable cell is probed ``scans_per_cell`` times with a copy of the backend (every noise and the
+        gap's clutter included, drift excluded); the oracle then maximises the summed reward probabilities. This
+        is what a perfect policy earns on average; ``self.oracle`` is the noise-free optimum.
+        """
+        field = getattr(self.backend, "field", None)
+        if field is None:
+            raise TypeError(f"{type(self.backend).__name__} has no simulated field to probe")
+        probe_backend = copy.deepcopy(self.backend)
+        probe_backend.reset(self.world.case.start_pose, seed=seed)
+
+        def probe(cell):
+            return self.detect(probe_backend.sense_in(cell)).count == self.target
+
+        cells = field.nav_grid.free_cells()
+        return solve_expected(self.world, field.nav_grid, expected_reward_map(self.world, probe, cells, scans_per_cell))
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
