@@ -1,0 +1,95 @@
+"""The decision grid's explicit origin and alignment, the real RoboRTS map as an arena, and as a twin's gap."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim2real.backends.sim import SimParams
+from sim2real.config.presets import ConfigError, build_params, preset
+from sim2real.envs.arena_env import ArenaEnv
+from sim2real.world.arena import ArenaError, arena_from_spec
+from sim2real.world.build import ArenaParams
+from sim2real.world.grid import Grid
+
+SHARED_MAP = Path(__file__).resolve().parents[1].parent / "shared" / "maps" / "icra2019.yaml"
+needs_map = pytest.mark.skipif(not SHARED_MAP.is_file(), reason="the shared ICRA 2019 map is not beside the project")
+
+
+def rosmap(**extra) -> dict:
+    return {**preset("arena", "rosmap"), "map_yaml": str(SHARED_MAP), **extra}
+
+
+def test_grid_origin_shape_and_alignment():
+    field = arena_from_spec("short", [7.95, 4.95], {})
+    assert Grid(field, 1.0, (0.6, 0.45)).shape == (4, 7)  # whole cells that fit, centred
+    assert Grid(field, 1.0, (0.6, 0.45)).centre((0, 0)) == pytest.approx((0.975, 0.975))
+    assert Grid(field, 1.0, (0.6, 0.45), align="lower_left").centre((0, 0)) == (0.5, 0.5)
+    fixed = Grid(field, 1.0, (0.6, 0.45), origin=(0.0, 0.0), cells=(5, 8))
+    assert fixed.shape == (5, 8) and fixed.centre((4, 7)) == (7.5, 4.5) and fixed.cell_of(7.9, 4.9) == (4, 7)
+    assert fixed.is_free((4, 7))  # the robot's 0.60 x 0.45 m footprint at (7.5, 4.5) still fits in 7.95 x 4.95 m
+    assert "8 x 5 grid (cols x rows) of 1 m cells" in fixed.describe()
+    with pytest.raises(ArenaError, match=r"arena\.grid_align = 'middle'"):
+        Grid(field, 1.0, (0.6, 0.45), align="middle")
+
+
+@pytest.mark.parametrize(
+    ("values", "key"),
+    [
+        ({"grid_shape": [5]}, "arena.grid_shape"),
+        ({"grid_shape": [0, 8]}, "arena.grid_shape"),
+        ({"grid_origin": [0.0, float("nan")]}, "arena.grid_origin"),
+        ({"map_offset": [float("inf"), 0.0]}, "arena.map_offset"),
+        ({"grid_align": "middle"}, "arena.grid_align"),
+        ({"cell_size": float("nan")}, "arena.cell_size"),
+    ],
+)
+def test_bad_grid_settings_name_the_key(values, key):
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        build_params(ArenaParams, {**preset("arena", "icra2019"), **values}, "arena")
+
+
+@needs_map
+@pytest.mark.parametrize("case", ["1v1", "1v2"])
+def test_the_real_map_gives_the_nominal_8_by_5_grid_and_the_cases_work(case):
+    nominal = ArenaEnv(case=case)
+    real = ArenaEnv(case=case, arena=rosmap())
+    grid, expected = real.world.grid, nominal.world.grid
+    assert grid.shape == expected.shape == (5, 8)
+    assert all(grid.centre(c) == expected.centre(c) for c in np.ndindex(*grid.shape))
+    assert real.world.arena.bounds.x_max == pytest.approx(7.95) and real.world.arena.bounds.y_min == 0.0
+    # the map's obstacles are one pixel (5 cm) thicker than the table's on their lower side: O6 then reaches
+    # y = 3.70 and the 0.45 m robot at (1.5, 3.5) no longer clears it (2.5 cm of room in the nominal arena)
+    differ = [tuple(int(v) for v in c) for c in np.argwhere(grid.free != expected.free)]
+    assert differ == [(3, 1)]
+    assert real.oracle.reward == nominal.oracle.reward == 8.0
+    obs, _ = real.reset(seed=0)
+    assert obs[0] == pytest.approx(0.5, abs=0.1)
+
+
+@needs_map
+def test_the_real_map_without_the_explicit_grid_reports_the_grid_it_got():
+    values = rosmap(grid_origin=None, grid_shape=None, map_offset=[0.0, 0.0])
+    with pytest.raises(ArenaError) as error:
+        ArenaEnv(case="1v2", arena=values)
+    message = str(error.value)
+    assert "case.start = [0.5, 0.5] falls in cell (-1, -1), which lies outside the 7 x 4 grid" in message
+    assert "field x 0.100..8.050, y 0.100..5.050 m" in message and "arena.grid_origin" in message
+
+
+@needs_map
+def test_the_real_map_as_the_twins_gap():
+    backend = {**preset("backend", "twin"), "gap": {**preset("gap", "none"), "name": "rosmap",
+                                                     "map_yaml": str(SHARED_MAP)}}  # fmt: skip
+    env = ArenaEnv(case="1v2", backend=backend)
+    field = env.backend.field
+    assert [o.name for o in env.world.arena.obstacles] == [f"O{i}" for i in range(1, 8)]  # the detector's map
+    assert (field.bounds.x_min, field.bounds.x_max) == pytest.approx((0.0, 7.95))
+    assert len(field.obstacles) == 13  # the map's pieces, in the field frame
+    assert field.record()["cells_blocked_on_field"] == [[3, 1]]
+    assert env.oracle.reward == 8.0
+    env.reset(seed=0)
+    total = sum(env.step(a)[1] for a in env.oracle.actions)
+    assert total >= 5  # the nominal optimal path still mostly works on the real map
+    params = build_params(SimParams, backend, "backend")
+    assert params.gap.active and params.gap.map_offset == [0.10, 0.10]
