@@ -20,6 +20,9 @@ train:
 eval:
   episodes: 10           # one-episode tests of the final greedy policy after training (0: none)
 resume: null             # sim2real-train resume=<run dir> continues a stopped run
+transfer:
+  mode: none             # none | finetune (continue transfer.source's final agent) | zero_shot (only test it)
+  source: null           # the trained run's dir, or a folder of runs (the one with this algo, case and seed)
 output:
   progress: true         # tqdm bar on a terminal; plain lines (every log_every episodes) otherwise
   log_every: 10

@@ -7,6 +7,7 @@ Usage::
     sim2real-train -m algo=dqn algo.lr=0.001,0.01,0.1 'seed=range(7)'
     sim2real-train -m hydra/launcher=joblib algo.lr=0.001,0.01 'seed=range(4)'
     sim2real-train resume=outputs/runs/2026-12-13/10-00-00_dqn_1v2_sim_s0
+    sim2real-train algo=dqn backend=twin gap=mild transfer.mode=finetune transfer.source=<sim run dir>
 
 This module is the only place that turns config into objects; everything below takes typed arguments.
 """
@@ -14,6 +15,7 @@ This module is the only place that turns config into objects; everything below t
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import os
 import sys
@@ -32,9 +34,17 @@ from omegaconf.errors import OmegaConfBaseException
 from sim2real.backends.base import RobotUnavailable
 from sim2real.cli.guard import record_refused_job
 from sim2real.config.presets import ConfigError, build_params, preset
-from sim2real.config.schema import EvalSection, OutputSection, TrainConfig, TrainSection, register_configs
+from sim2real.config.schema import (
+    EvalSection,
+    OutputSection,
+    TrainConfig,
+    TrainSection,
+    TransferSection,
+    register_configs,
+)
 from sim2real.envs.gym_task import TaskParams, load_model_task, make_task_env, run_labels
 from sim2real.runner.rundir import LOCK_NAME, RunDirInUse, hold_run_dir, recorded_run
+from sim2real.runner.schema import FIELD_RECORD, TRANSFER_RECORD
 from sim2real.world.arena import ArenaError
 
 log = logging.getLogger("sim2real.train")
@@ -48,7 +58,7 @@ MAX_SEED = 2**32 - 1
 #: what a fresh run that recorded nothing may leave in its run dir (removed again; nothing else is touched)
 _SETUP_FILES = (
     ".hydra/config.yaml", ".hydra/hydra.yaml", ".hydra/overrides.yaml", "train.log",
-    "episodes.csv", "steps.csv", "diagnostics.jsonl", ".checkpoint.pt.tmp", LOCK_NAME,
+    "episodes.csv", "steps.csv", "diagnostics.jsonl", ".checkpoint.pt.tmp", LOCK_NAME, FIELD_RECORD, TRANSFER_RECORD,
 )  # fmt: skip
 
 
@@ -100,7 +110,10 @@ def validate(cfg: DictConfig) -> dict[str, Any]:
             "eval": build_params(EvalSection, _container(cfg.eval), "eval"),
             "output": build_params(OutputSection, _container(cfg.output), "output"),
             "task": build_params(TaskParams, _container(cfg.task), "task"),
+            "transfer": build_params(TransferSection, _container(cfg.get("transfer", {})), "transfer"),
         }
+        if sections["transfer"].mode == "zero_shot" and sections["eval"].episodes < 1:
+            raise ConfigError("transfer.mode = zero_shot only tests the source's agent: eval.episodes must be >= 1")
         if int(cfg.torch_threads) < 1:
             raise ConfigError(f"torch_threads = {cfg.torch_threads} must be at least 1")
         if not 0 <= int(cfg.seed) <= MAX_SEED:
@@ -153,15 +166,19 @@ def build_run(cfg: DictConfig, run_dir: Path):
     torch.set_num_threads(int(cfg.torch_threads))
     seed = int(cfg.seed)
     seed_everything(seed)  # in every job: joblib's loky workers are reused across jobs
+    transfer = sections["transfer"]
     try:  # some values only the built env can check (the spaces, the replay buffer's memory)
         agent = _build_agent(sections["algo"], env, seed, task)
+        if transfer.mode != "none":
+            _take_over_source_agent(transfer, cfg, agent, run_dir)
     except RunSetupError:
         env.close()  # a robot's connection too
         raise
+    write_field_record(env, run_dir)
     case, backend = run_labels(task=task.name, env_id=task.env_id, case=cfg.case.name, backend=cfg.backend.name)
     spec = RunSpec(
         run_dir=run_dir,
-        train_episodes=sections["train"].episodes,
+        train_episodes=0 if transfer.mode == "zero_shot" else sections["train"].episodes,
         eval_episodes=sections["eval"].episodes,
         seed=seed,
         labels={"algo": cfg.algo.name, "case": case, "backend": backend, "seed": seed},
@@ -185,6 +202,46 @@ def _build_agent(params: Any, env: Any, seed: int, task: TaskParams) -> Any:
 
 def _optional(value: float | None) -> float:
     return float("nan") if value is None else float(value)
+
+
+def _take_over_source_agent(transfer: TransferSection, cfg: DictConfig, agent: Any, run_dir: Path) -> None:
+    """Load the final agent of ``transfer.source`` into ``agent`` (fine-tune or zero-shot)."""
+    from sim2real.runner.transfer import TransferError, find_source_run, hand_over, load_source_run
+
+    names = {"algo": str(cfg.algo.name), "case": str(cfg.case.name), "seed": int(cfg.seed)}
+    try:
+        where = find_source_run(transfer.source or "", **names, exclude=run_dir)
+        source = load_source_run(where)
+        hand_over(agent, source, algo=str(cfg.algo.name))
+    except TransferError as err:
+        raise RunSetupError(str(err)) from err
+    record = {"mode": transfer.mode, "source_run": str(where.resolve()), "source_backend": source.name("backend")}
+    (run_dir / TRANSFER_RECORD).write_text(json.dumps(record, indent=1) + "\n")
+    if source.name("case") != cfg.case.name:
+        log.warning("transfer: the source agent was trained on case %s, this run is case %s", source.name("case"),
+                    cfg.case.name)  # fmt: skip
+    log.info("transfer (%s): the final agent of %s (backend %s)", transfer.mode, where, source.name("backend"))
+
+
+def write_field_record(env: Any, run_dir: Path) -> None:
+    """``<run dir>/field.json`` for a simulated backend: its gap, the drawn field, the noise-free optimum
+    (``optimal_reward``, as in episodes.csv), the nominal arena's, and the best *expected* episodic reward under
+    the backend's noise (``expected_optimum``; what the transfer figure measures reaching). Real robots: none."""
+    field = getattr(getattr(env, "backend", None), "field", None)
+    if field is None:
+        return
+    expected = env.expected_optimum()
+    record = {
+        "backend": env.backend_params.name,
+        "gap": field.params.name,
+        "gap_active": field.params.active,
+        "optimal_reward": env.oracle.reward,
+        "nominal_optimal_reward": env.nominal_oracle.reward,
+        "expected_optimum": round(expected.reward, 4),
+        "expected_optimum_path": [list(cell) for cell in expected.path],
+        "field": field.record(),
+    }
+    (run_dir / FIELD_RECORD).write_text(json.dumps(record, indent=1) + "\n")
 
 
 def run(cfg: DictConfig, run_dir: Path, resume: bool) -> int:

@@ -66,6 +66,35 @@ class OutputSection:
             raise ValueError(f"output.log_every = {self.log_every} must not be negative")
 
 
+#: ``transfer.mode``: learn from scratch, continue a trained run's agent, or only test it.
+TRANSFER_MODES = ("none", "finetune", "zero_shot")
+
+
+@dataclass
+class TransferSection:
+    """``transfer.*``: start from the final agent of another run (policy transfer, e.g. simulator to twin).
+
+    ``mode``: ``none`` (learn from scratch), ``finetune`` (load the source run's final agent, then train
+    ``train.episodes`` episodes and test), ``zero_shot`` (load it and run only the ``eval.episodes`` test episodes:
+    nothing is learnt). ``source``: the trained run's directory, or a folder holding runs (the one with this
+    run's ``algo.name``, ``case.name`` and ``seed`` is taken, so a multirun can pair every job with its source).
+    """
+
+    mode: str = "none"
+    source: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.mode not in TRANSFER_MODES:
+            raise ValueError(f"transfer.mode = {self.mode!r} must be one of {list(TRANSFER_MODES)}")
+        if self.mode != "none" and not self.source:
+            raise ValueError(f"transfer.mode = {self.mode} needs transfer.source=<run dir or folder of runs>")
+        if self.mode == "none" and self.source:
+            raise ValueError(
+                f"transfer.source = {self.source!r} is set but transfer.mode = none; "
+                "set transfer.mode=finetune or transfer.mode=zero_shot"
+            )
+
+
 @dataclass
 class TrainConfig:
     """The primary config of ``sim2real-train`` (``conf/config.yaml``)."""
@@ -78,6 +107,7 @@ class TrainConfig:
     torch_threads: int = 1  #: torch.set_num_threads; 1 is fastest for these tiny networks
     #: the environment: the built-in arena (default) or a Gymnasium task (``task=pendulum``)
     task: TaskParams = field(default_factory=TaskParams)
+    transfer: TransferSection = field(default_factory=TransferSection)
     arena: ArenaParams = MISSING
     case: Case = MISSING
     detection: DetectionParams = MISSING
@@ -87,6 +117,18 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.torch_threads < 1:
             raise ValueError(f"torch_threads = {self.torch_threads} must be at least 1")
+
+
+@dataclass
+class EvalAppConfig:
+    """The primary config of ``sim2real-eval`` (``conf/eval.yaml``): which run to test, on which backend."""
+
+    run: str = MISSING  #: the trained run dir whose final agent is tested
+    seed: int | None = None  #: seeds the test episodes; None = the run's own seed
+    eval: EvalSection = field(default_factory=EvalSection)
+    output: OutputSection = field(default_factory=OutputSection)
+    torch_threads: int = 1
+    backend: Any = MISSING
 
 
 def _ros_params_class() -> type | None:
@@ -144,6 +186,7 @@ def register_configs(store: ConfigStore | None = None) -> ConfigStore:
         OmegaConf.register_new_resolver("sim2real.run_name", run_name)
     cs = store or ConfigStore.instance()
     cs.store(name="train_schema", node=TrainConfig)
+    cs.store(name="eval_schema", node=EvalAppConfig)
     for option, cls in algo_schemas().items():
         cs.store(group="algo_schema", name=option, node=cls)
     for option, cls in backend_schemas().items():

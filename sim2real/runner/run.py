@@ -203,7 +203,9 @@ def _start(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> tuple[Run
             log.info("%s: no episode had finished and there is no checkpoint: starting from the first episode",
                      spec.run_dir)  # fmt: skip
         files = _open_files(spec.run_dir, None)
-        return RunPosition(**files.sizes()), files
+        position = RunPosition(**files.sizes())
+        _skip_finished_phases(position, spec)  # a test-only run (zero-shot transfer) starts in the test phase
+        return position, files
     position: RunPosition = checkpoint["position"]
     _check_files(spec.run_dir, position)
     (spec.run_dir / DIAGNOSTICS_JSONL).touch()  # a checkpoint from before diagnostics.jsonl existed: create it
@@ -229,6 +231,11 @@ def _episode_row(spec: RunSpec, phase: str, episode: int, result: EpisodeResult,
 def _advance(position: RunPosition, spec: RunSpec) -> None:
     """Move ``position`` past the finished episode (to the next phase, or ``done``)."""
     position.episode += 1
+    _skip_finished_phases(position, spec)
+
+
+def _skip_finished_phases(position: RunPosition, spec: RunSpec) -> None:
+    """Move ``position`` on to the next phase (or ``done``) while its phase has no episodes left."""
     lengths = dict(_phases(spec))
     while position.phase != "done" and position.episode >= lengths[position.phase]:
         position.phase = "test" if position.phase == "train" else "done"
@@ -281,8 +288,8 @@ def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> RunP
     try:
         while position.phase != "done":
             phase, episode = position.phase, position.episode
-            first = phase == "train" and episode == 0
-            seed = spec.seed if first else None
+            first = (phase, episode) == ("train" if spec.train_episodes else "test", 0)
+            seed = spec.seed if first else None  # the run's first episode seeds the environment
 
             def on_step(row: dict[str, Any], phase: str = phase, episode: int = episode) -> None:
                 files.steps.write({"episode": episode, "phase": phase, **row})

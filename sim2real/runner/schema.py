@@ -35,3 +35,8 @@ STEP_COLUMNS: tuple[str, ...] = (
     "outcome",  # why: reached, blocked, off_field, refused, nav_failed, aborted, timeout, disconnected
     "exec_s",  # s, execution time of this iteration
 )
+
+#: <run dir>/field.json (simulated backends): the reality gap, the drawn field and its optima (README, "field.json").
+FIELD_RECORD = "field.json"
+#: <run dir>/transfer.json (fine-tune and zero-shot runs): the run whose final agent this one started from.
+TRANSFER_RECORD = "transfer.json"

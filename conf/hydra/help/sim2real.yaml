@@ -11,6 +11,10 @@ footer: |
     sim2real-train -m algo=dqn algo.lr=0.001,0.01,0.1 'seed=range(7)'
     sim2real-train -m hydra/launcher=joblib algo=dqn 'seed=range(8)'
     sim2real-train resume=outputs/runs/<date>/<time>_dqn_1v2_sim_s0
+    sim2real-train backend=twin gap=strong backend.gap.seed=3         # a twin with a reality gap (conf/gap/)
+    sim2real-train algo=dqn backend=twin gap=mild transfer.mode=finetune transfer.source=<sim run dir>
+    sim2real-train arena=rosmap arena.map_yaml=<map_server yaml>          # the field from a ROS map
+  Zero-shot tests of a trained run on another backend: sim2real-eval run=<run dir> backend=twin gap=mild
   --cfg job prints the composed config; --info defaults shows where each part comes from.
   Hydra's own options: sim2real-train --hydra-help
 template: |
