@@ -51,7 +51,7 @@ def study(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_every_figure_is_written_from_a_study(study: Path, tmp_path: Path) -> None:
     report = plot_directory(study, PlotOptions(out_dir=tmp_path))
-    assert report.skipped == {} and report.warnings == []
+    assert list(report.skipped) == ["transfer"] and report.warnings == []  # no transfer runs: tests/test_plot_transfer
     assert (report.runs, report.groups) == (20, 10)  # dqn: 4 + the lr=0.1 sweep, pilco: 4 + warm
     assert sorted(p.name for p in report.written) == sorted(FIGURE_FILES)
     for path in report.written:
@@ -83,11 +83,15 @@ def test_time_axis_compute_only_and_majority_of_seeds(
     monkeypatch.setattr(curves, "save_figure", lambda fig, out, stem, formats: figures.append(fig) or [])
     runs = discover_runs(study, [])
     curves.make_curves(group_runs(runs), PlotOptions(out_dir=tmp_path, time_axis="compute", ci="bootstrap"))
-    top_sim_axis = figures[0].axes[2]  # twin axes come after the two panels
+    episodes_axis, minutes_axis = figures[0].axes[:2]  # row sim: episodes, then minutes; row twin below
+    assert episodes_axis.get_xscale() == minutes_axis.get_xscale() == "log"
     in_panel = [r for r in runs if (r.case, r.backend) == ("1v1", "sim")]
     longest_compute_min = max(r.train["compute_s"].sum() for r in in_panel) / 60
-    assert top_sim_axis.get_xlim()[1] == pytest.approx(1.02 * longest_compute_min)
-    assert "compute only" in top_sim_axis.get_xlabel()
+    drawn = np.concatenate([line.get_xdata() for line in minutes_axis.get_lines() if len(line.get_xdata()) > 2])
+    assert drawn.max() == pytest.approx(longest_compute_min)  # the time grid ends with the longest seed
+    assert drawn.min() > 0  # a geometric grid, starting at the first episode's end
+    assert "compute only" in minutes_axis.get_xlabel()
+    assert episodes_axis.get_xlim()[0] < 1 < 28 < episodes_axis.get_xlim()[1]  # both algorithms' whole runs
     band = curves.majority_only(curves.Band(*(np.ones(3) for _ in range(3)), np.array([3, 2, 1])), n_runs=3)
     assert np.array_equal(band.mean, [1.0, 1.0, np.nan], equal_nan=True)
 
@@ -115,7 +119,7 @@ def test_absent_data_skips_figures_with_a_note(tmp_path: Path) -> None:
         )
         (run_dir / "steps.csv").unlink()
     report = plot_directory(runs, PlotOptions(out_dir=tmp_path / "plots"))
-    assert set(report.skipped) == {"lr_sweep", "test_rewards", "trajectories"}
+    assert set(report.skipped) == {"lr_sweep", "test_rewards", "trajectories", "transfer"}
     assert sorted(p.name for p in report.written) == ["curves_1v1.png", "sim_vs_real.png", "summary.csv", "summary.md"]
     assert "test_rewards skipped: no test episodes" in (tmp_path / "plots" / "summary.md").read_text()
 

@@ -1,14 +1,13 @@
 """``curves_<case>.png``: training reward against episodes and against training minutes (the paper's Figs. 6, 7).
 
-One file per case, one panel per backend. Per algorithm (its most common variant, see
-:func:`sim2real.plotting.groups.primary_groups`): the mean over seeds against episodes (solid, bottom axis, with
-its 95 % band) and against training minutes (dashed, top axis; mean only: a second band over the first made the
-panels unreadable). DQL and the random policy are drawn as the
-centred rolling mean of ``window`` neighbouring episodes (computed per seed, then averaged), with the raw mean as a
-thin line underneath; Deep PILCO is drawn raw. On the time axis seeds are put on a common grid, each contributing
-only between its first and last episode. On both axes a point is drawn only where at least half of the seeds
-have data (so the end of a curve does not follow the single longest seed). The oracle's optimum is the dotted
-black line.
+One file per case; one row of panels per backend, **episodes** on the left and **training minutes** (compute +
+execution, or compute only) on the right, as in the paper. Both x axes are logarithmic, so Deep PILCO's
+10-30 episodes and DQL's hundreds (and minutes against hours) are all readable on one axis. Per algorithm (its
+most common variant, see :func:`sim2real.plotting.groups.primary_groups`): the mean over seeds with its 95 %
+band. DQL and the random policy are drawn as the centred rolling mean of ``window`` neighbouring episodes
+(computed per seed, then averaged) over a thin raw mean; Deep PILCO is drawn raw. Against minutes the seeds are
+put on a common, geometrically spaced time grid, each contributing only between its first and last episode. On
+both axes a point is drawn only where at least half of the seeds have data. Dotted black: the oracle's optimum.
 """
 
 from __future__ import annotations
@@ -19,13 +18,17 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
-from matplotlib.ticker import MaxNLocator
+from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
 
 from sim2real.plotting.groups import RunGroup, primary_groups
 from sim2real.plotting.measures import cumulative_minutes
 from sim2real.plotting.options import ROLLING_ALGOS, FigureSkipped, PlotOptions
 from sim2real.plotting.stats import Band, episode_matrix, mean_band, rolling_mean, time_grid_matrix
 from sim2real.plotting.style import algo_colour, algo_name, backend_name, backend_order, save_figure
+
+#: tick values of the logarithmic axes (episodes and minutes)
+LOG_TICKS = (0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000)
+TIME_POINTS = 300  #: points of the common time grid
 
 
 def reward_series(group: RunGroup, window: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -44,18 +47,11 @@ def reward_range(group: RunGroup) -> tuple[float, float]:
 
 
 def draw_band(
-    ax: Axes,
-    x: np.ndarray,
-    band: Band,
-    colour: str,
-    style: str,
-    alpha: float,
-    label: str | None,
-    clip: tuple[float, float],
+    ax: Axes, x: np.ndarray, band: Band, colour: str, alpha: float, label: str | None, clip: tuple[float, float]
 ) -> None:
     """Mean line and its shaded 95 % band, the band clipped to the possible rewards ``clip``."""
     ax.fill_between(x, np.clip(band.low, *clip), np.clip(band.high, *clip), color=colour, alpha=alpha, linewidth=0)
-    ax.plot(x, band.mean, color=colour, linestyle=style, linewidth=1.8, label=label)
+    ax.plot(x, band.mean, color=colour, linewidth=1.8, label=label)
 
 
 def majority_only(band: Band, n_runs: int) -> Band:
@@ -67,63 +63,87 @@ def majority_only(band: Band, n_runs: int) -> Band:
     return Band(*(np.where(keep, values, np.nan) for values in (band.mean, band.low, band.high)), band.count)
 
 
+def _thin_raw_mean(ax: Axes, x: np.ndarray, raw_SP: np.ndarray, n_runs: int, options: PlotOptions, colour: str):
+    raw_mean = majority_only(mean_band(raw_SP, options.ci), n_runs).mean
+    ax.plot(x, raw_mean, color=colour, linewidth=0.7, alpha=0.45)
+
+
 def draw_reward_vs_episodes(ax: Axes, group: RunGroup, options: PlotOptions, label: str, colour: str) -> None:
-    """Solid mean (rolling for noisy learners) with band against 1-based episode number; thin raw mean below."""
+    """Mean (rolling for noisy learners) with band against the 1-based episode number; thin raw mean below."""
     raw, drawn = reward_series(group, options.window)
     episodes = np.arange(1, max(len(r) for r in raw) + 1)
     if group.key.algo in ROLLING_ALGOS and options.window > 1:
-        raw_mean = majority_only(mean_band(episode_matrix(raw), options.ci), len(raw)).mean
-        ax.plot(episodes, raw_mean, color=colour, linewidth=0.7, alpha=0.45)
+        _thin_raw_mean(ax, episodes, episode_matrix(raw), len(raw), options, colour)
     band = majority_only(mean_band(episode_matrix(drawn), options.ci), len(drawn))
-    draw_band(ax, episodes, band, colour, "-", 0.15, label, reward_range(group))
+    draw_band(ax, episodes, band, colour, 0.15, label, reward_range(group))
 
 
-def _draw_reward_vs_minutes(ax: Axes, group: RunGroup, options: PlotOptions, colour: str) -> float:
-    _, drawn = reward_series(group, options.window)
+def time_grid(times: list[np.ndarray], points: int = TIME_POINTS) -> np.ndarray:
+    """A geometric grid (minutes) from the earliest first-episode end to the latest run end over ``times``."""
+    starts = [float(t[0]) for t in times if len(t) and t[0] > 0]
+    end = max((float(t[-1]) for t in times if len(t)), default=0.0)
+    start = min(starts, default=end)
+    if not end > 0:
+        return np.zeros(1)
+    return np.geomspace(max(start, 1e-6), max(end, start * (1 + 1e-9)), points)
+
+
+def draw_reward_vs_minutes(ax: Axes, group: RunGroup, options: PlotOptions, colour: str) -> tuple[float, float]:
+    """Mean with band against cumulative training minutes; returns the (first, last) grid time drawn."""
+    raw, drawn = reward_series(group, options.window)
     times = [cumulative_minutes(run, options.time_axis) for run in group.runs]
-    grid, values_SP = time_grid_matrix(times, drawn)
-    mean = majority_only(mean_band(values_SP, options.ci), len(drawn)).mean
-    ax.plot(grid, mean, color=colour, linestyle="--", linewidth=1.6)
-    return float(grid[-1]) if len(grid) else 0.0
+    grid = time_grid(times)
+    _, drawn_SP = time_grid_matrix(times, drawn, grid=grid)
+    if group.key.algo in ROLLING_ALGOS and options.window > 1:
+        _thin_raw_mean(ax, grid, time_grid_matrix(times, raw, grid=grid)[1], len(raw), options, colour)
+    band = majority_only(mean_band(drawn_SP, options.ci), len(drawn))
+    draw_band(ax, grid, band, colour, 0.15, None, reward_range(group))
+    shown = grid[~np.isnan(band.mean)]
+    return (float(shown[0]), float(shown[-1])) if len(shown) else (float(grid[0]), float(grid[-1]))
 
 
-def _draw_panel(ax: Axes, groups: list[RunGroup], options: PlotOptions) -> None:
-    top = ax.twiny()
-    top.grid(False)
-    end_minutes = 0.0
+def log_axis(ax: Axes, low: float, high: float) -> None:
+    """A logarithmic x axis from ``low`` to ``high`` with plain-number ticks (1, 2, 5, 10, ...)."""
+    low, high = max(low, 1e-3), max(high, low * 1.5)
+    ax.set_xscale("log")
+    ax.set_xlim(low / 1.15, high * 1.15)
+    ax.xaxis.set_major_locator(FixedLocator([t for t in LOG_TICKS if low / 1.15 <= t <= high * 1.15]))
+    formatter = ScalarFormatter()
+    formatter.set_scientific(False)
+    ax.xaxis.set_major_formatter(formatter)
+    ax.xaxis.set_minor_formatter(NullFormatter())
+
+
+def _draw_row(axes: tuple[Axes, Axes], groups: list[RunGroup], options: PlotOptions) -> None:
+    by_episode, by_minute = axes
+    span = [np.inf, 0.0]
     for group in groups:
         colour = algo_colour(group.key.algo)
-        draw_reward_vs_episodes(ax, group, options, algo_name(group.key.algo, group.key.variant_label), colour)
-        end_minutes = max(end_minutes, _draw_reward_vs_minutes(top, group, options, colour))
+        draw_reward_vs_episodes(by_episode, group, options, algo_name(group.key.algo, group.key.variant_label), colour)
+        first, last = draw_reward_vs_minutes(by_minute, group, options, colour)
+        span = [min(span[0], first), max(span[1], last)]
     optimum = max((g.optimal_reward for g in groups if g.optimal_reward is not None), default=None)
-    if optimum is not None:
-        ax.axhline(optimum, color="black", linestyle=":", linewidth=1.3, label=f"oracle optimum ({optimum:g})")
-    ax.set_xlabel("training episode (solid lines)")
-    ax.set_ylabel("training episodic reward")
-    top.set_xlabel(f"{options.time_label} (dashed lines)")
-    top.set_xlim(0, max(end_minutes, 1e-6) * 1.02)
-    ax.set_xlim(0.5, ax.get_xlim()[1])
-    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    for ax in axes:
+        if optimum is not None:
+            ax.axhline(optimum, color="black", linestyle=":", linewidth=1.3, label=f"oracle optimum ({optimum:g})")
+        ax.set_ylabel("training episodic reward")
+    longest = max(len(run.train) for g in groups for run in g.runs)
+    log_axis(by_episode, 1.0, float(longest))
+    log_axis(by_minute, span[0], span[1])
+    by_episode.set_xlabel("training episode (log scale)")
+    by_minute.set_xlabel(f"{options.time_label} (log scale)")
     seeds = ", ".join(f"{algo_name(g.key.algo)} {len(g.runs)}" for g in groups)
-    ax.set_title(f"{backend_name(groups[0].key.backend)}\nseeds: {seeds}", pad=8, fontsize=11)
+    where = backend_name(groups[0].key.backend)
+    by_episode.set_title(f"{where}: reward vs episodes\nseeds: {seeds}", fontsize=11)
+    by_minute.set_title(f"{where}: reward vs training time", fontsize=11)
 
 
-def _legend_handles(ax: Axes, options: PlotOptions, smoothed: bool) -> list[Line2D]:
-    handles = list(ax.get_legend_handles_labels()[0])
-    handles.append(Line2D([], [], color="0.3", linestyle="-", label="vs episodes (bottom axis)"))
-    handles.append(Line2D([], [], color="0.3", linestyle="--", label="vs training minutes (top axis)"))
+def _legend_handles(axes, options: PlotOptions, smoothed: bool) -> list[Line2D]:
+    handles = [h for ax in axes for h in ax.get_legend_handles_labels()[0]]
     if smoothed:
-        handles.append(
-            Line2D(
-                [],
-                [],
-                color="0.3",
-                linewidth=0.7,
-                alpha=0.6,
-                label=f"raw mean (bold: rolling mean of {options.window})",
-            )
-        )
-    return handles
+        label = f"thin: raw mean (bold: rolling mean of {options.window})"
+        handles.append(Line2D([], [], color="0.3", linewidth=0.7, alpha=0.6, label=label))
+    return _unique(handles)
 
 
 def make_curves(groups: list[RunGroup], options: PlotOptions) -> list[Path]:
@@ -135,13 +155,13 @@ def make_curves(groups: list[RunGroup], options: PlotOptions) -> list[Path]:
     for case in sorted({g.key.case for g in chosen}):
         in_case = [g for g in chosen if g.key.case == case]
         backends = sorted({g.key.backend for g in in_case}, key=backend_order)
-        fig, axes = plt.subplots(1, len(backends), figsize=(6.4 * len(backends), 4.8), sharey=True, squeeze=False)
-        for ax, backend in zip(axes[0], backends, strict=True):
-            _draw_panel(ax, [g for g in in_case if g.key.backend == backend], options)
+        fig, axes = plt.subplots(len(backends), 2, figsize=(12.8, 4.3 * len(backends)), sharey=True, squeeze=False)
+        for row, backend in zip(axes, backends, strict=True):
+            _draw_row((row[0], row[1]), [g for g in in_case if g.key.backend == backend], options)
         smoothed = any(g.key.algo in ROLLING_ALGOS for g in in_case) and options.window > 1
         fig.suptitle(f"Training reward, case {case} (mean over seeds, 95 % {_ci_name(options)} band)", y=1.0)
-        handles = _unique(h for ax in axes[0] for h in _legend_handles(ax, options, smoothed))
-        fig.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=min(4, len(handles)))
+        handles = _legend_handles(axes.ravel(), options, smoothed)
+        fig.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=min(5, len(handles)))
         fig.tight_layout()
         paths += save_figure(fig, options.out_dir, f"curves_{case}", options.formats)
     return paths

@@ -98,7 +98,7 @@ def episode_matrix(series: list[np.ndarray]) -> np.ndarray:
 
 
 def time_grid_matrix(
-    times: list[np.ndarray], values: list[np.ndarray], points: int = 300
+    times: list[np.ndarray], values: list[np.ndarray], points: int = 300, grid: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Put seeds on a common time grid by step-wise (previous-value) interpolation.
 
@@ -106,14 +106,17 @@ def time_grid_matrix(
         times: per seed, the (increasing) time at which each episode ended.
         values: per seed, the value of each episode.
         points: grid size; the grid runs from 0 to the latest end time over seeds.
+        grid: the grid itself (increasing times), instead of ``points`` evenly spaced ones (e.g. geometric, for a
+            logarithmic axis).
 
     Returns:
         (grid, values_SP): at grid time g a seed holds the value of its last episode ended by g, and NaN before
         its first episode ended or after its last one (a seed contributes only where it has data).
     """
-    end = max((float(t[-1]) for t in times if len(t)), default=0.0)
-    grid = np.linspace(0.0, end, points)
-    out = np.full((len(times), points), np.nan)
+    if grid is None:
+        end = max((float(t[-1]) for t in times if len(t)), default=0.0)
+        grid = np.linspace(0.0, end, points)
+    out = np.full((len(times), len(grid)), np.nan)
     for i, (t, v) in enumerate(zip(times, values, strict=True)):
         if not len(t):
             continue
