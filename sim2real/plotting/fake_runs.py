@@ -8,6 +8,7 @@ actions, or a random walk for an unconverged policy). The rewards are made up: a
 from __future__ import annotations
 
 import csv
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,7 +16,7 @@ import numpy as np
 import yaml
 
 from sim2real.config.presets import build_params, preset
-from sim2real.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
+from sim2real.runner.schema import EPISODE_COLUMNS, FIELD_RECORD, STEP_COLUMNS, TRANSFER_RECORD
 from sim2real.sensing.lidar import LidarSpec
 from sim2real.world.build import make_world, world_params
 
@@ -32,6 +33,10 @@ class FakeRunSpec:
         lr: ``cfg.algo.lr``; ``lr_override`` also writes ``algo.lr=<lr>`` to overrides.yaml.
         optimal_test: test episodes follow the oracle's optimal actions (else a random walk).
         init_from: ``cfg.algo.init_from`` (a warm-start source run dir), None for a cold start.
+        gap: ``cfg.backend.gap.name`` (``none``: no ``gap=`` override).
+        transfer_mode, transfer_source: ``cfg.transfer`` (a fine-tune or zero-shot run and its source run dir,
+            also written to ``transfer.json``).
+        expected_optimum: written to ``field.json`` when given (the field's expected optimum).
     """
 
     algo: str = "dqn"
@@ -46,6 +51,10 @@ class FakeRunSpec:
     lr_override: bool = False
     optimal_test: bool = True
     init_from: str | None = None
+    gap: str = "none"
+    transfer_mode: str = "none"
+    transfer_source: str | None = None
+    expected_optimum: float | None = None
 
 
 def fake_config(spec: FakeRunSpec) -> dict:
@@ -55,8 +64,9 @@ def fake_config(spec: FakeRunSpec) -> dict:
         "algo": algo,
         "arena": preset("arena", "icra2019"),
         "case": preset("case", spec.case),
-        "backend": preset("backend", spec.backend),
+        "backend": {**preset("backend", spec.backend), "gap": {"name": spec.gap}},
         "seed": spec.seed,
+        "transfer": {"mode": spec.transfer_mode, "source": spec.transfer_source},
     }
 
 
@@ -66,6 +76,10 @@ def fake_overrides(spec: FakeRunSpec) -> list[str]:
         overrides.append(f"algo.lr={spec.lr}")
     if spec.init_from:
         overrides.append(f"algo.init_from={spec.init_from}")
+    if spec.gap != "none":
+        overrides.append(f"gap={spec.gap}")
+    if spec.transfer_mode != "none":
+        overrides += [f"transfer.mode={spec.transfer_mode}", f"transfer.source={spec.transfer_source}"]
     return overrides
 
 
@@ -106,6 +120,13 @@ def write_fake_run(run_dir: Path, spec: FakeRunSpec) -> Path:
         steps += rows
     _write_csv(run_dir / "episodes.csv", EPISODE_COLUMNS, episodes)
     _write_csv(run_dir / "steps.csv", STEP_COLUMNS, steps)
+    if spec.expected_optimum is not None:
+        record = {"gap": spec.gap, "optimal_reward": oracle.reward, "expected_optimum": spec.expected_optimum}
+        (run_dir / FIELD_RECORD).write_text(json.dumps(record))
+    if spec.transfer_mode != "none":
+        (run_dir / TRANSFER_RECORD).write_text(
+            json.dumps({"mode": spec.transfer_mode, "source_run": spec.transfer_source})
+        )
     return run_dir
 
 

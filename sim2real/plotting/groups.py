@@ -4,7 +4,9 @@ A config key counts as swept for an algorithm when it appears in some run's ``.h
 at least two different values over that algorithm's runs (so ``algo.episodes=50`` given to every run does not
 split anything). Values are read from the resolved config, so ``algo.lr=0.001`` given explicitly and the same
 learning rate as the preset default fall into one group. ``*.init_from`` (a path that differs per run) only
-counts as set or not: "warm-started".
+counts as set or not: "warm-started". The reality gap (``backend.gap.name``) and the transfer mode
+(``transfer.mode``) split runs whenever they differ, however they were set (a ``gap=`` preset, or an evaluation
+run of ``sim2real-eval``); their seeds and sources (``backend.gap.seed``, ``transfer.source``, ``run``) do not.
 """
 
 from __future__ import annotations
@@ -16,9 +18,15 @@ from typing import Any
 from sim2real.plotting.runs import Run
 
 #: Overrides that never define a group: the replicate index, names already in the group key (a task is the
-#: key's case), and settings that change how long or how verbosely a run goes but not what it learns (runs of
-#: different lengths are replicates).
-IGNORED_KEYS = frozenset({"seed", "algo.name", "case.name", "backend.name", "task", "resume", "torch_threads"})
+#: key's case), the gap's seed and the transfer's source (see CONFIG_VARIANT_KEYS), and settings that change how
+#: long or how verbosely a run goes but not what it learns (runs of different lengths are replicates).
+IGNORED_KEYS = frozenset(
+    {"seed", "algo.name", "case.name", "backend.name", "task", "resume", "torch_threads"}
+    | {"gap", "backend.gap.seed", "transfer.source", "run"}
+)
+#: Config keys that join the variant whenever their value differs from the default among an algorithm's runs,
+#: whether or not an override set them (key -> (default, label in plots)).
+CONFIG_VARIANT_KEYS = {"backend.gap.name": ("none", "gap"), "transfer.mode": ("none", "transfer")}
 IGNORED_PREFIXES = ("hydra", "train.", "eval.", "output.")
 #: Config groups whose selection is part of the group key through ``cfg.<group>.name``; a preset with another
 #: file name than its ``name`` (``algo=dqn_real``, name dqn) is a variant.
@@ -42,7 +50,7 @@ class GroupKey:
     def variant_label(self) -> str:
         """``lr=0.01, warm-started``; empty for runs with no swept value."""
         return ", ".join(
-            value if value == WARM_START_VALUE else f"{key.rsplit('.', 1)[-1]}={value}" for key, value in self.variant
+            value if value == WARM_START_VALUE else f"{_label(key)}={value}" for key, value in self.variant
         )
 
 
@@ -61,6 +69,10 @@ class RunGroup:
     def optimal_reward(self) -> float | None:
         values = [r.optimal_reward for r in self.runs if r.optimal_reward is not None]
         return max(values) if values else None
+
+
+def _label(key: str) -> str:
+    return CONFIG_VARIANT_KEYS[key][1] if key in CONFIG_VARIANT_KEYS else key.rsplit(".", 1)[-1]
 
 
 def override_key(override: str) -> str | None:
@@ -82,6 +94,9 @@ def variant_value(run: Run, key: str) -> str:
     if key in IDENTITY_GROUPS:
         selected = override_value(run.overrides, key)
         return selected if selected not in (None, getattr(run, key)) else ""
+    if key in CONFIG_VARIANT_KEYS:
+        value = config_value(run.config, key)
+        return "" if value in (None, CONFIG_VARIANT_KEYS[key][0]) else str(value)
     return _value_text(key, config_value(run.config, key))
 
 
@@ -107,9 +122,15 @@ def assign_variants(runs: list[Run]) -> None:
     for run in runs:
         by_algo[run.algo].append(run)
     for algo_runs in by_algo.values():
-        keys = sorted({k for run in algo_runs for o in run.overrides if (k := override_key(o))})
+        keys = sorted(
+            {k for run in algo_runs for o in run.overrides if (k := override_key(o))} | set(CONFIG_VARIANT_KEYS)
+        )
         values = {key: [variant_value(run, key) for run in algo_runs] for key in keys}
-        swept = [key for key in keys if len(set(values[key])) > 1 or (key in IDENTITY_GROUPS and any(values[key]))]
+        swept = [
+            k
+            for k in keys
+            if len(set(values[k])) > 1 or (k in (*IDENTITY_GROUPS, *CONFIG_VARIANT_KEYS) and any(values[k]))
+        ]
         for i, run in enumerate(algo_runs):
             run.variant = tuple((key, values[key][i]) for key in swept if values[key][i])
 

@@ -15,6 +15,7 @@ from sim2real.plotting.sim_vs_real import make_sim_vs_real
 from sim2real.plotting.summary import write_summary
 from sim2real.plotting.sweep import make_lr_sweep
 from sim2real.plotting.trajectories import make_trajectories
+from sim2real.plotting.transfer import make_transfer
 
 FigureMaker = Callable[[list[RunGroup], PlotOptions, list[str]], list[Path]]
 
@@ -25,6 +26,7 @@ FIGURES: dict[str, FigureMaker] = {
     "test_rewards": lambda groups, options, warn: make_test_rewards(groups, options),
     "sim_vs_real": lambda groups, options, warn: make_sim_vs_real(groups, options),
     "trajectories": make_trajectories,
+    "transfer": make_transfer,
 }
 FIGURE_NAMES = (*FIGURES, "summary")
 
