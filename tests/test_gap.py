@@ -195,3 +195,15 @@ def test_every_preset_is_a_valid_gap_and_only_none_is_inactive():
         params = build_params(GapParams, preset("gap", level), "backend.gap")
         assert params.name == level and params.active == (level != "none")
     assert yaml.safe_load((Path(__file__).parents[1] / "conf" / "gap" / "mild.yaml").read_text())["name"] == "mild"
+
+
+def test_the_expected_optimum_probes_are_independent_of_each_other():
+    env = ArenaEnv(case="1v1", backend=twin(localisation_drift_m=0.05, seed=0) | {"stop_noise": 0.0})
+    env.reset(seed=0)
+    error = env.backend.field.localisation
+    offsets = []
+    for _ in range(200):  # one move's drift each: a random walk over the probes would wander ~0.7 m
+        env.backend.sense_in((2, 2))
+        offsets.append(np.hypot(env.backend.true_pose.x - (2.5 - error.dx), env.backend.true_pose.y - (2.5 - error.dy)))
+    assert max(offsets) < 0.3 and np.mean(offsets) < 0.1
+    assert not env.backend._drift.any()

@@ -18,7 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim2real.backends.base import MoveOutcome, Outcome
-from sim2real.backends.gap import draw_field, fails_on_field, field_scan, move_seconds, step_drift
+from sim2real.backends.gap import draw_field
+from sim2real.backends.gap_effects import fails_on_field, field_scan, move_seconds, step_drift
 from sim2real.backends.gap_params import GapParams
 from sim2real.sensing.lidar import LidarSpec, simulate_scan
 from sim2real.sensing.scan import Pose2D
@@ -184,10 +185,14 @@ class SimBackend:
         pass
 
     def sense_in(self, cell: tuple[int, int]) -> MoveOutcome:
-        """Put the robot where a move to ``cell`` would stop it (noise included) and sense, without any time or
-        navigation: the oracle's Monte Carlo probe of what the detector sees there."""
+        """Put the robot where a move to ``cell`` would stop it (noise and one move's localisation drift
+        included) and sense, without any time or navigation: the oracle's Monte Carlo probe of what the detector
+        sees there. Probes are independent: the drift restarts at zero for each."""
+        self._drift = np.zeros(2)
         self.true_pose = self._stop_near(cell)
-        return self._sense(0.0, "", "reached")
+        outcome = self._sense(0.0, "", "reached")
+        self._drift = np.zeros(2)
+        return outcome
 
     def _error(self) -> tuple[float, float, float]:
         """The localisation error now (estimate minus truth): the field's fixed bias plus this episode's drift."""

@@ -130,7 +130,7 @@ class ArenaEnv(gym.Env):
         """The best expected episodic reward under the backend's own noise (simulators with a ``field`` only).
 
         Each reachable cell is probed ``scans_per_cell`` times with a copy of the backend (every noise and the
-        gap's clutter included, drift excluded); the oracle then maximises the summed reward probabilities. This
+        gap's clutter included, one move's drift); the oracle then maximises the summed reward probabilities. This
         is what a perfect policy earns on average; ``self.oracle`` is the noise-free optimum.
         """
         field = getattr(self.backend, "field", None)
