@@ -32,7 +32,7 @@ def study(tmp_path_factory: pytest.TempPathFactory) -> Path:
     root = tmp_path_factory.mktemp("transfer")
     for seed in range(2):
         source = write_fake_run(root / "sim" / f"s{seed}", FakeRunSpec("dqn", "1v2", "sim", seed, 20, learn_at=8))
-        for gap, optimum in (("none", 7.5), ("strong", 9.0)):  # strong: the policy's 8 misses the optimum 9
+        for gap, optimum in (("none", 7.4), ("strong", 8.6)):  # targets 7 and 9: the policy's 8 misses 9
             common = dict(case="1v2", backend="twin", seed=seed, gap=gap, expected_optimum=optimum)
             write_fake_run(root / "real" / f"{gap}{seed}", FakeRunSpec("dqn", **common, train_episodes=30, learn_at=12))
             finetune = FakeRunSpec("dqn", **common, train_episodes=6, learn_at=-10, transfer_mode="finetune",
@@ -51,19 +51,19 @@ def test_outcomes_count_the_simulator_time_and_the_expected_optimum(study: Path)
     for seed in range(2):
         sim_minutes = minutes(study / "sim" / f"s{seed}")[-1]
         zero = outcomes[("zero_shot", "none", seed)]
-        assert (zero.episodes, zero.minutes) == (0, pytest.approx(sim_minutes))  # the oracle path tests 8 >= 7.5
-        assert outcomes[("zero_shot", "strong", seed)].episodes is None  # 8 < 9
+        assert (zero.episodes, zero.minutes) == (0, pytest.approx(sim_minutes))  # the oracle path tests 8 >= 7
+        assert outcomes[("zero_shot", "strong", seed)].episodes is None  # 8 < 9 (8.6 rounded)
         assert outcomes[("zero_shot", "strong", seed)].test_reward == 8.0
         fine = outcomes[("finetune", "none", seed)]
         twin = pd.read_csv(study / "finetune" / f"none{seed}" / "episodes.csv").query("phase == 'train'")
-        first = int(np.flatnonzero(twin["reward"].to_numpy() >= 7.5)[0])
+        first = int(np.flatnonzero(twin["reward"].to_numpy() >= 7)[0])
         assert fine.episodes == first + 1
         assert fine.minutes == pytest.approx(sim_minutes + minutes(study / "finetune" / f"none{seed}")[first])
         real = outcomes[("none", "none", seed)]
-        assert real.budget_episodes == 30 and real.target == 7.5
+        assert real.budget_episodes == 30 and real.target == 7.0 and real.expected_optimum == 7.4
     rows = {(r["mode"], r["gap"]): r for r in summary_rows(list(outcomes.values()))}
     assert rows[("zero_shot", "none")]["reached"] == 2 and rows[("zero_shot", "strong")]["reached"] == 0
-    assert rows[("zero_shot", "strong")]["expected_optimum"] == 9.0
+    assert rows[("zero_shot", "strong")]["expected_optimum"] == 8.6 and rows[("zero_shot", "strong")]["target"] == 9
     assert np.isnan(rows[("zero_shot", "strong")]["episodes_to_optimum"])
 
 

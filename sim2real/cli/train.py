@@ -18,6 +18,7 @@ import contextlib
 import json
 import logging
 import os
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -241,7 +242,9 @@ def write_field_record(env: Any, run_dir: Path) -> None:
         "expected_optimum_path": [list(cell) for cell in expected.path],
         "field": field.record(),
     }
-    (run_dir / FIELD_RECORD).write_text(json.dumps(record, indent=1) + "\n")
+    text = json.dumps(record, indent=1)
+    text = re.sub(r"\[\s+([-\d.e,\s]+?)\s+\]", lambda m: "[" + " ".join(m.group(1).split()) + "]", text)
+    (run_dir / FIELD_RECORD).write_text(text + "\n")  # number lists on one line each
 
 
 def run(cfg: DictConfig, run_dir: Path, resume: bool) -> int:

@@ -9,16 +9,19 @@ Runs on the *target* backend (the backend of the fine-tune and zero-shot runs, e
 One row per case, x = the gap level (``backend.gap.name``: none, mild, strong, then others). Columns:
 
 1. target episodes to the optimum: training episodes on the target up to and including the first whose reward is
-   at least ``--threshold`` x the target's optimum (zero-shot: 0 when the median of its test episodes reaches
-   it). The optimum is the field's **expected** optimum (``field.json``: the best policy's mean reward under the
-   field's noise), else the logged noise-free ``optimal_reward``.
+   at least the target reward, ``--threshold`` x the field's optimum rounded to a whole reward (zero-shot: 0
+   when the median of its test episodes reaches it). The optimum is the field's **expected** optimum
+   (``field.json``: the best policy's mean reward under the field's noise), else the logged noise-free
+   ``optimal_reward``. Rounded, because episode rewards are whole numbers: with no gap both cases give 8, the
+   nominal optimum.
 2. minutes to it, compute + execution, *the simulator's training included* (fine-tune and zero-shot add the
    whole training time of their source run; ``--time-axis compute`` counts compute only).
 3. the mean test reward of the final greedy policy on the target, with the expected optimum (dashed black).
 
-Points: mean over the seeds that reached it, error bars one standard deviation, ``k/n`` seeds beside each point
-(hollow markers: no seed reached it, drawn at the mean budget, a lower bound). Colour = algorithm, marker and
-line style = mode.
+Points: mean over the seeds that reached it, whiskers their range (min to max: the costs are skewed and drawn on
+log axes), ``k/n`` seeds beside each point (hollow markers: no seed reached it, drawn at the mean budget, a lower
+bound); test rewards: mean and standard deviation over the seeds. Colour = algorithm, marker and line style =
+mode.
 """
 
 from __future__ import annotations
@@ -54,7 +57,7 @@ class TransferOutcome:
 
     Attributes:
         algo, case, gap, mode, seed: what it is.
-        target: the reward to reach (threshold x optimum).
+        target: the reward to reach: threshold x optimum, rounded to a whole reward.
         episodes: target training episodes to reach it (None: never).
         minutes: training minutes to reach it, the source's included (None: never).
         budget_episodes, budget_minutes: what the run spent in all (the source's minutes included).
@@ -130,7 +133,7 @@ class SourceCosts:
 def measure(run: Run, costs: SourceCosts, options: PlotOptions) -> TransferOutcome:
     """The cost and result of one target-side run (see the module docstring)."""
     mode, optimum = run_mode(run), expected_optimum(run)
-    target = options.threshold * optimum
+    target = float(np.floor(options.threshold * optimum + 0.5))  # a whole reward
     source_minutes = costs.minutes(run) if mode != "none" else 0.0
     tests = run.test["reward"].to_numpy(dtype=float)
     test_reward = float(np.mean(tests)) if len(tests) else float("nan")
@@ -169,7 +172,7 @@ def _series(outcomes: list[TransferOutcome]) -> dict[tuple[str, str], list[Trans
 
 
 def _draw_cost(ax: Axes, outcomes: list[TransferOutcome], levels: list[str], metric: str) -> None:
-    """Mean +- std over the seeds that reached the target, per gap level; ``k/n`` beside each point."""
+    """Mean over the seeds that reached the target with their range (whiskers), per gap level; ``k/n`` beside."""
     series = _series(outcomes)
     for s, ((algo, mode), items) in enumerate(series.items()):
         marker, style = MODE_STYLE[mode]
@@ -183,8 +186,9 @@ def _draw_cost(ax: Axes, outcomes: list[TransferOutcome], levels: list[str], met
             offset = x + 0.07 * (s - (len(series) - 1) / 2)
             if hits:
                 mean = float(np.mean(hits))
-                ax.errorbar(offset, mean, yerr=np.std(hits) if len(hits) > 1 else None, color=colour, marker=marker,
-                            capsize=3, markersize=6, linestyle="none")  # fmt: skip
+                spread = [[mean - min(hits)], [max(hits) - mean]]  # the range: valid on log axes, never below 0
+                ax.errorbar(offset, mean, yerr=spread, color=colour, marker=marker, capsize=3, markersize=6,
+                            linestyle="none")  # fmt: skip
                 xs.append(offset)
                 ys.append(mean)
             else:
@@ -240,6 +244,7 @@ def make_transfer(groups: list[RunGroup], options: PlotOptions, warn: list[str])
         _draw_cost(row[1], in_case, levels, "minutes")
         _draw_test(row[2], in_case, levels)
         row[0].set_yscale("symlog", linthresh=1.0)
+        row[0].set_ylim(bottom=-0.3)
         row[1].set_yscale("log")
         row[1].yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
         for ax in row[:2]:
@@ -260,7 +265,8 @@ def make_transfer(groups: list[RunGroup], options: PlotOptions, warn: list[str])
             ax.set_xticks(range(len(levels)), [f"gap {level}" for level in levels])
             ax.set_xlim(-0.4, len(levels) - 0.6)
     fig.legend(handles=_legend(outcomes), loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=4)
-    fig.suptitle("Sim-to-real transfer against the reality gap (mean over seeds; k/n: seeds that reached it)", y=1.0)
+    fig.suptitle("Sim-to-real transfer against the reality gap (mean over seeds, whiskers: their range; k/n: seeds "
+                 "that reached it)", y=1.0)  # fmt: skip
     fig.tight_layout(w_pad=2.0)
     paths = save_figure(fig, options.out_dir, "transfer", options.formats)
     return paths + write_transfer_summary(summary_rows(outcomes), options.out_dir)

@@ -1,0 +1,76 @@
+#!/usr/bin/env python
+"""What a gap preset does to a case, without training: one JSON line per case x gap x field seed.
+
+For each field (``backend.gap.seed``) of the twin with the preset: ``optimal_reward`` (noise-free optimum of the
+field), ``expected_optimum`` (the best mean episodic reward under the field's noise, ``ArenaEnv.expected_optimum``)
+and ``nominal_path_expected``: the expected reward of the simulator's optimal action sequence played on the field
+(what a policy that learnt the simulator's optimum would earn there, navigation failures left out). The last
+line per case x gap summarises the range. Use it to size a gap before a study.
+
+Usage::
+
+    .venv/bin/python scripts/gap_survey.py                       # cases 1v1, 1v2; gaps none, mild, strong; 7 fields
+    .venv/bin/python scripts/gap_survey.py --gaps strong --fields 20 --set clutter_rate=0.5
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+
+import yaml
+
+from sim2real.config.presets import preset
+from sim2real.envs.arena_env import ArenaEnv
+from sim2real.oracle import expected_reward_map
+
+
+def nominal_path_expected(env: ArenaEnv, actions: tuple[int, ...], scans_per_cell: int = 32) -> float:
+    """Summed reward probability along ``actions`` on the field of ``env`` (moves the field blocks: stays)."""
+    probe_backend = copy.deepcopy(env.backend)
+    probe_backend.reset(env.world.case.start_pose, seed=0)
+    nav = env.backend.field.nav_grid
+
+    def probe(cell):
+        return env.detect(probe_backend.sense_in(cell)).count == env.target
+
+    probability = expected_reward_map(env.world, probe, nav.free_cells(), scans_per_cell)
+    cell, total = env.world.grid.cell_of(*env.world.case.start), 0.0
+    for action in actions:
+        cell = nav.next_cell(cell, action)
+        total += float(probability[cell])
+    return total
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--cases", default="1v1,1v2")
+    parser.add_argument("--gaps", default="none,mild,strong")
+    parser.add_argument("--fields", type=int, default=7, help="field seeds per gap (0 .. N-1)")
+    parser.add_argument("--backend", default="twin")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a gap value")
+    args = parser.parse_args(argv)
+    extra = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.set)}
+    for case in args.cases.split(","):
+        actions = ArenaEnv(case=case).oracle.actions
+        for gap in args.gaps.split(","):
+            lines = []
+            for seed in range(args.fields):
+                backend = {**preset("backend", args.backend), "gap": {**preset("gap", gap), **extra, "seed": seed}}
+                env = ArenaEnv(case=case, backend=backend)
+                lines.append(
+                    {
+                        "case": case, "gap": gap, "field_seed": seed, "optimal_reward": env.oracle.reward,
+                        "expected_optimum": round(env.expected_optimum().reward, 3),
+                        "nominal_path_expected": round(nominal_path_expected(env, actions), 3),
+                    }
+                )  # fmt: skip
+                print(json.dumps(lines[-1]), flush=True)
+            ranges = {key: [min(x[key] for x in lines), max(x[key] for x in lines)] for key in lines[0] if "_" in key}
+            ranges.pop("field_seed")
+            print(json.dumps({"case": case, "gap": gap, "fields": args.fields, "range": ranges}), flush=True)
+
+
+if __name__ == "__main__":
+    main()
