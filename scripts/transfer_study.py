@@ -11,7 +11,7 @@ as ``sim2real-train -m`` multiruns through Hydra's joblib launcher (``--jobs`` i
 
 Every twin job draws its field from its own seed (``backend.gap.seed=${seed}``), so the seeds average over fields
 as well as over learning. Then ``sim2real-plot <out>`` (``transfer.png``, the curves, ``transfer_summary.*``),
-and one JSON line per case x algo x mode x gap on stdout: the study's result.
+and one JSON line per case x algo x mode x gap on stdout (then one per paired test): the study's result.
 
 Usage::
 
@@ -126,11 +126,13 @@ def summarize(out: Path) -> int:
     print("$", shlex.join(plot), flush=True)
     if plot_main(plot[1:]):
         return 1
-    table = out / "plots" / "transfer_summary.csv"
+    table, tests = out / "plots" / "transfer_summary.csv", out / "plots" / "transfer_tests.csv"
     if not table.is_file():
         print(f"no {table}: the study has no transfer runs yet", file=sys.stderr)
         return 1
-    for row in pd.read_csv(table).to_dict(orient="records"):
+    rows = pd.read_csv(table).to_dict(orient="records")
+    rows += pd.read_csv(tests).to_dict(orient="records") if tests.is_file() else []
+    for row in rows:  # the summary rows, then the paired tests (rows with a "comparison")
         clean = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()}
         print(json.dumps(clean), flush=True)
     return 0

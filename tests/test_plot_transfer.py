@@ -69,7 +69,8 @@ def test_outcomes_count_the_simulator_time_and_the_expected_optimum(study: Path)
 
 def test_the_figure_and_the_table_are_written(study: Path, tmp_path: Path) -> None:
     report = plot_directory(study, PlotOptions(out_dir=tmp_path), ("transfer",))
-    assert sorted(p.name for p in report.written) == ["transfer.png", "transfer_summary.csv", "transfer_summary.md"]
+    written = sorted(p.name for p in report.written)
+    assert written == ["transfer.png", "transfer_summary.csv", "transfer_summary.md", "transfer_tests.csv"]
     table = pd.read_csv(tmp_path / "transfer_summary.csv")
     assert list(table["gap"].unique()) == ["none", "strong"] and len(table) == 6
     assert (tmp_path / "transfer.png").stat().st_size > 20_000
@@ -96,4 +97,24 @@ def test_the_study_script_prints_its_commands_and_summarises(study: Path, tmp_pa
     )
     assert summary.returncode == 0, summary.stderr
     lines = [json.loads(line) for line in summary.stdout.splitlines() if line.startswith("{")]
-    assert len(lines) == 6 and {line["mode"] for line in lines} == {"none", "finetune", "zero_shot"}
+    rows = [line for line in lines if "comparison" not in line]
+    assert len(rows) == 6 and {line["mode"] for line in rows} == {"none", "finetune", "zero_shot"}
+    assert any(line.get("comparison") == "real only > zero-shot" for line in lines)
+
+
+def test_paired_tests_compare_the_same_seeds() -> None:
+    from sim2real.plotting.transfer import TransferOutcome, paired_tests
+
+    def outcome(mode: str, gap: str, seed: int, reward: float) -> TransferOutcome:
+        return TransferOutcome("dqn", "1v2", gap, mode, seed, 8.0, None, None, 10, 60.0, reward, 7.9)
+
+    rewards = {("zero_shot", "none"): [8, 8, 7], ("zero_shot", "strong"): [1, 2, 3], ("none", "strong"): [5, 6, 5],
+               ("none", "none"): [8, 8, 7]}  # fmt: skip
+    outcomes = [outcome(m, g, s, r) for (m, g), values in rewards.items() for s, r in enumerate(values)]
+    rows = {(r["comparison"], r["gap"]): r for r in paired_tests(outcomes)}
+    falls = rows[("zero-shot: no gap > strong", "")]
+    assert falls["pairs"] == 3 and falls["mean_difference"] == pytest.approx(17 / 3)
+    assert falls["p_value"] == pytest.approx(1 / 8)  # all 3 differences positive: the exact one-sided p is 2**-3
+    assert np.isnan(rows[("real only > zero-shot", "none")]["p_value"])  # equal rewards: no test
+    assert rows[("real only > zero-shot", "strong")]["mean_difference"] == pytest.approx(10 / 3)
+    assert ("zero-shot: no gap > mild", "") not in rows  # no mild runs: no pairs

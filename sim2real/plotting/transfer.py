@@ -269,7 +269,7 @@ def make_transfer(groups: list[RunGroup], options: PlotOptions, warn: list[str])
                  "that reached it)", y=1.0)  # fmt: skip
     fig.tight_layout(w_pad=2.0)
     paths = save_figure(fig, options.out_dir, "transfer", options.formats)
-    return paths + write_transfer_summary(summary_rows(outcomes), options.out_dir)
+    return paths + write_transfer_summary(summary_rows(outcomes), paired_tests(outcomes), options.out_dir)
 
 
 def transfer_table(groups: list[RunGroup], options: PlotOptions, warn: list[str]) -> list[TransferOutcome]:
@@ -317,15 +317,66 @@ def summary_rows(outcomes: list[TransferOutcome]) -> list[dict]:
     return rows
 
 
-def write_transfer_summary(rows: list[dict], out_dir: Path) -> list[Path]:
-    """``transfer_summary.csv`` and ``transfer_summary.md`` in ``out_dir``."""
+#: (label, first (mode, gap), second (mode, gap) or None = same gap): one-sided "first > second" paired tests
+COMPARISONS = (
+    ("zero-shot: no gap > mild", ("zero_shot", "none"), ("zero_shot", "mild")),
+    ("zero-shot: mild > strong", ("zero_shot", "mild"), ("zero_shot", "strong")),
+    ("zero-shot: no gap > strong", ("zero_shot", "none"), ("zero_shot", "strong")),
+    ("real only > zero-shot", ("none", None), ("zero_shot", None)),
+    ("real only > fine-tune", ("none", None), ("finetune", None)),
+)
+TEST_COLUMNS = ("case", "algo", "comparison", "gap", "pairs", "mean_difference", "p_value")
+
+
+def paired_tests(outcomes: list[TransferOutcome]) -> list[dict]:
+    """One-sided Wilcoxon signed-rank tests on the test rewards, paired by seed (the same source agent and, within
+    a gap level, the same field): does the zero-shot reward fall as the gap grows, and does real-only training beat
+    zero-shot and fine-tuning at each level? ``p_value`` NaN where all pairs are equal or fewer than 2."""
+    from scipy.stats import wilcoxon
+
+    reward = {(o.case, o.algo, o.mode, o.gap, o.seed): o.test_reward for o in outcomes}
+    levels = _gap_levels(outcomes)
+    rows = []
+    for case, algo in sorted({(o.case, o.algo) for o in outcomes}, key=lambda k: (k[0], ALGO_ORDER.get(k[1], 9))):
+        seeds = sorted({o.seed for o in outcomes if (o.case, o.algo) == (case, algo)})
+        for label, (mode_a, gap_a), (mode_b, gap_b) in COMPARISONS:
+            for gap in [gap_a] if gap_a else levels:
+                pairs = [
+                    (reward.get((case, algo, mode_a, gap, s)), reward.get((case, algo, mode_b, gap_b or gap, s)))
+                    for s in seeds
+                ]
+                pairs = [(a, b) for a, b in pairs if a is not None and b is not None and np.isfinite(a + b)]
+                difference = np.array([a - b for a, b in pairs])
+                p_value = float("nan")
+                if len(pairs) >= 2 and np.any(difference != 0):
+                    p_value = float(wilcoxon(difference, alternative="greater").pvalue)
+                rows.append(
+                    {
+                        "case": case, "algo": algo, "comparison": label, "gap": gap if not gap_a else "",
+                        "pairs": len(pairs), "p_value": p_value,
+                        "mean_difference": float(difference.mean()) if len(pairs) else float("nan"),
+                    }
+                )  # fmt: skip
+    return [row for row in rows if row["pairs"]]
+
+
+def write_transfer_summary(rows: list[dict], tests: list[dict], out_dir: Path) -> list[Path]:
+    """``transfer_summary.csv``, ``transfer_tests.csv`` and ``transfer_summary.md`` (both tables) in ``out_dir``."""
     import pandas as pd
 
     from sim2real.plotting.summary import markdown_table
 
     table = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+    test_table = pd.DataFrame(tests, columns=list(TEST_COLUMNS))
     out_dir.mkdir(parents=True, exist_ok=True)
-    csv_path, md_path = out_dir / "transfer_summary.csv", out_dir / "transfer_summary.md"
+    csv_path, tests_path, md_path = (out_dir / f"transfer_{n}" for n in ("summary.csv", "tests.csv", "summary.md"))
     table.to_csv(csv_path, index=False)
-    md_path.write_text("# Transfer summary\n\n" + markdown_table(table) + "\n")
-    return [csv_path, md_path]
+    test_table.to_csv(tests_path, index=False)
+    md_path.write_text(
+        "# Transfer summary\n\n"
+        + markdown_table(table)
+        + "\n\n## Paired tests of the test rewards (one-sided Wilcoxon signed-rank, paired by seed)\n\n"
+        + markdown_table(test_table)
+        + "\n"
+    )
+    return [csv_path, tests_path, md_path]
