@@ -20,9 +20,11 @@ def rosmap(**extra) -> dict:
     return {**preset("arena", "rosmap"), "map_yaml": str(SHARED_MAP), **extra}
 
 
-def test_grid_origin_shape_and_alignment():
+def test_grid_origin_shape_alignment_and_slack():
     field = arena_from_spec("short", [7.95, 4.95], {})
     assert Grid(field, 1.0, (0.6, 0.45)).shape == (4, 7)  # whole cells that fit, centred
+    assert Grid(field, 1.0, (0.6, 0.45), slack=0.1, align="lower_left").centre((4, 7)) == (7.5, 4.5)
+    assert Grid(field, 1.0, (0.6, 0.45), slack=0.04).shape == (4, 7)  # 5 cm short is more than 4 % of a cell
     assert Grid(field, 1.0, (0.6, 0.45)).centre((0, 0)) == pytest.approx((0.975, 0.975))
     assert Grid(field, 1.0, (0.6, 0.45), align="lower_left").centre((0, 0)) == (0.5, 0.5)
     fixed = Grid(field, 1.0, (0.6, 0.45), origin=(0.0, 0.0), cells=(5, 8))
@@ -41,6 +43,8 @@ def test_grid_origin_shape_and_alignment():
         ({"grid_origin": [0.0, float("nan")]}, "arena.grid_origin"),
         ({"map_offset": [float("inf"), 0.0]}, "arena.map_offset"),
         ({"grid_align": "middle"}, "arena.grid_align"),
+        ({"grid_slack": 1.0}, "arena.grid_slack"),
+        ({"grid_slack": float("nan")}, "arena.grid_slack"),
         ({"cell_size": float("nan")}, "arena.cell_size"),
     ],
 )
@@ -69,7 +73,7 @@ def test_the_real_map_gives_the_nominal_8_by_5_grid_and_the_cases_work(case):
 
 @needs_map
 def test_the_real_map_without_the_explicit_grid_reports_the_grid_it_got():
-    values = rosmap(grid_origin=None, grid_shape=None, map_offset=[0.0, 0.0])
+    values = rosmap(grid_align="centre", grid_slack=0.0, map_offset=[0.0, 0.0])  # whole cells, centred, map frame
     with pytest.raises(ArenaError) as error:
         ArenaEnv(case="1v2", arena=values)
     message = str(error.value)
@@ -92,4 +96,6 @@ def test_the_real_map_as_the_twins_gap():
     total = sum(env.step(a)[1] for a in env.oracle.actions)
     assert total >= 5  # the nominal optimal path still mostly works on the real map
     params = build_params(SimParams, backend, "backend")
-    assert params.gap.active and params.gap.map_offset == [0.10, 0.10]
+    assert params.gap.active and params.gap.map_offset is None  # the map's inner wall corner: 0.10 m here
+    shifted = {**backend, "gap": {**backend["gap"], "map_offset": [0.0, 0.0]}}  # left in the map frame
+    assert ArenaEnv(case="1v2", backend=shifted).backend.field.bounds.x_min == pytest.approx(0.10)

@@ -16,6 +16,7 @@ map_offset: [0.0, 0.0]     # with map_yaml: the map frame is the field frame shi
 grid_origin: null
 grid_shape: null
 grid_align: centre
+grid_slack: 0.0            # a field up to this fraction of a cell short still gets the cell
 robot_size: [0.60, 0.45]   # footprint length (along x at yaw 0) x width, metres
 enemy_size: [0.60, 0.45]   # enemy robots (the paper used boxes of the robot's size)
 obstacles:

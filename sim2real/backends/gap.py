@@ -23,7 +23,7 @@ import numpy as np
 
 from sim2real.backends.gap_params import GapParams
 from sim2real.sensing.lidar import LidarSpec
-from sim2real.world.arena import Arena, translated
+from sim2real.world.arena import Arena, in_field_frame
 from sim2real.world.geometry import Boxes, Rect, box_corners, convex_polygons_overlap
 from sim2real.world.grid import Grid
 
@@ -329,8 +329,8 @@ def _grown(box: np.ndarray, margin: float = 0.3) -> np.ndarray:
 
 
 def _map_arena(params: GapParams) -> Arena:
+    """The field's walls and obstacles from ``params.map_yaml``, in the field frame."""
     from sim2real.world.rosmap import load_ros_map  # reads files: only for the real-map gap
 
-    arena = load_ros_map(params.map_yaml or "", name="field map")
-    dx, dy = (float(v) for v in params.map_offset)
-    return translated(arena, -dx, -dy)
+    offset = None if params.map_offset is None else (float(params.map_offset[0]), float(params.map_offset[1]))
+    return in_field_frame(load_ros_map(params.map_yaml or "", name="field map"), offset)

@@ -32,7 +32,8 @@ class GapParams:
         missing_obstacles: map obstacles that are not on the field (chosen at random).
         map_yaml: the field's walls and obstacles from this ROS map_server map instead of the nominal arena
             (the real map as a gap); null = the nominal arena.
-        map_offset: the map's frame is the field frame shifted by this, m (the RoboRTS map: [0.10, 0.10]).
+        map_offset: the map's frame is the field frame shifted by this, m; null: the map's inner wall corner (the
+            lower-left corner of its free interior) is the field's origin (the RoboRTS map: 0.10, 0.10).
         lidar_offset_m: std of the LiDAR mount's position error along x and y of the robot, m.
         lidar_yaw_deg: std of the LiDAR mount's yaw error, degrees.
         range_bias_m: std of a fixed offset added to every range, m.
@@ -65,7 +66,7 @@ class GapParams:
     extra_box_size_m: list[float] = field(default_factory=lambda: [0.25, 0.60])
     missing_obstacles: int = 0
     map_yaml: str | None = None
-    map_offset: list[float] = field(default_factory=lambda: [0.10, 0.10])
+    map_offset: list[float] | None = None
     lidar_offset_m: float = 0.0
     lidar_yaw_deg: float = 0.0
     range_bias_m: float = 0.0
@@ -104,9 +105,9 @@ class GapParams:
                 f"backend.gap.extra_box_size_m = {list(self.extra_box_size_m)} must be [smallest, largest] side "
                 "in metres with 0 < smallest <= largest < 3"
             )
-        offset = [float(v) for v in self.map_offset]
-        if len(offset) != 2 or not all(math.isfinite(v) for v in offset):
-            raise ValueError(f"backend.gap.map_offset = {list(self.map_offset)} must be [x, y] in metres, finite")
+        offset = None if self.map_offset is None else [float(v) for v in self.map_offset]
+        if offset is not None and (len(offset) != 2 or not all(math.isfinite(v) for v in offset)):
+            raise ValueError(f"backend.gap.map_offset = {offset} must be null or [x, y] in metres, both finite")
 
     @property
     def active(self) -> bool:

@@ -17,7 +17,6 @@ run of ``sim2real-train`` with ``transfer.mode=zero_shot``: its own run dir (``o
 from __future__ import annotations
 
 import os
-import shutil
 import sys
 from pathlib import Path
 from typing import NoReturn
@@ -28,7 +27,9 @@ from omegaconf import DictConfig, OmegaConf
 
 from sim2real.backends.base import RobotUnavailable
 from sim2real.cli.train import CONFIG_ERROR_EXIT, ROBOT_UNAVAILABLE_EXIT, RunSetupError, run
+from sim2real.cli.train import _discard_run_dir as discard_setup_files
 from sim2real.config.schema import TrainConfig, TransferSection, register_configs
+from sim2real.runner.rundir import RunDirInUse, recorded_run
 from sim2real.runner.transfer import run_config
 
 LABEL_RESOLVER = "sim2real_run_label"
@@ -71,19 +72,24 @@ def evaluation_config(cfg: DictConfig) -> DictConfig:
     return merged
 
 
-def _fail(message: str) -> NoReturn:
-    print(f"sim2real-eval: configuration error: {message}", file=sys.stderr)
+def _fail(message: str, kind: str = "configuration error") -> NoReturn:
+    print(f"sim2real-eval: {kind}: {message}", file=sys.stderr)
     sys.exit(CONFIG_ERROR_EXIT)
 
 
 def _discard(run_dir: Path) -> None:
-    """Remove a run dir that holds nothing but Hydra's files and the log (the evaluation could not start)."""
-    if not [p for p in run_dir.iterdir() if p.name != ".hydra" and p.suffix != ".log"]:
-        shutil.rmtree(run_dir, ignore_errors=True)
+    """Remove what an evaluation that could not start wrote (as sim2real-train does), while it recorded nothing."""
+    if recorded_run(run_dir):
+        return
+    for name in (".hydra/eval.yaml", f"{HydraConfig.get().job.name}.log"):
+        (run_dir / name).unlink(missing_ok=True)
+    discard_setup_files(run_dir)
 
 
 @hydra.main(version_base="1.3", config_path="pkg://sim2real.conf", config_name="eval")
 def _hydra_main(cfg: DictConfig) -> None:
+    from sim2real.runner.run import CannotResume, RunExists
+
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
         merged = evaluation_config(cfg)
@@ -92,6 +98,8 @@ def _hydra_main(cfg: DictConfig) -> None:
             os.replace(hydra_dir / "config.yaml", hydra_dir / "eval.yaml")
         OmegaConf.save(merged, hydra_dir / "config.yaml", resolve=True)
         code = run(merged, run_dir, resume=False)
+    except (RunDirInUse, RunExists, CannotResume) as err:  # another run's dir: touch nothing
+        _fail(str(err), "refused")
     except RunSetupError as err:
         _discard(run_dir)
         _fail(str(err))

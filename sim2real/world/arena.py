@@ -96,6 +96,14 @@ def translated(arena: Arena, dx: float, dy: float) -> Arena:
     )
 
 
+def in_field_frame(arena: Arena, offset: tuple[float, float] | None = None) -> Arena:
+    """``arena`` (e.g. a ROS map, in its map frame) in the field frame: moved back by ``offset`` (map frame = field
+    frame + offset, metres), or, with None, so that the inner corner of its perimeter wall (the lower-left corner
+    of its free interior) is the origin, which is how the field frame is defined."""
+    dx, dy = offset if offset is not None else (arena.bounds.x_min, arena.bounds.y_min)
+    return translated(arena, -float(dx), -float(dy)) if dx or dy else arena
+
+
 def _rect_from_list(values: object, where: str) -> Rect:
     if not isinstance(values, list | tuple) or len(values) != 4:
         raise ArenaError(f"{where} must be [x_min, y_min, x_max, y_max] in metres, got {values!r}")

@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from sim2real.world.arena import Arena, ArenaError, arena_from_spec, translated
+from sim2real.world.arena import Arena, ArenaError, arena_from_spec, in_field_frame
 from sim2real.world.case import Case, check_case_in_arena
 from sim2real.world.grid import GRID_ALIGNS, Grid
 from sim2real.world.rosmap import load_ros_map
@@ -18,19 +18,21 @@ class ArenaParams:
 
     Grid placement: ``grid_origin`` (field frame, metres: the lower-left corner of cell (0, 0)) and
     ``grid_shape`` ([n_rows, n_cols]) fix the decision grid; null derives them from the field (whole cells that
-    fit, placed by ``grid_align``: ``centre`` or ``lower_left``). ``map_offset``: with ``map_yaml``, the ROS map's
-    frame is the field frame shifted by this (metres; the RoboRTS map of the ICRA 2019 field: [0.10, 0.10]), so
-    the map is moved back by it and everything stays in the field frame.
+    fit, placed by ``grid_align``: ``centre`` or ``lower_left``; ``grid_slack``: a field up to this fraction of a
+    cell short still gets the cell). ``map_offset``: with ``map_yaml``, the map's frame is the field frame shifted
+    by this (metres); null: the map's inner wall corner (the lower-left corner of its free interior) becomes the
+    origin, the field frame's definition (the RoboRTS map of the ICRA 2019 field: 0.10, 0.10).
     """
 
     name: str = "icra2019"
     size: list[float] = field(default_factory=lambda: [8.0, 5.0])
     cell_size: float = 1.0
     map_yaml: str | None = None
-    map_offset: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    map_offset: list[float] | None = field(default_factory=lambda: [0.0, 0.0])
     grid_origin: list[float] | None = None
     grid_shape: list[int] | None = None
     grid_align: str = "centre"
+    grid_slack: float = 0.0
     robot_size: list[float] = field(default_factory=lambda: [0.60, 0.45])
     enemy_size: list[float] = field(default_factory=lambda: [0.60, 0.45])
     obstacles: dict[str, list[float]] = field(default_factory=dict)
@@ -51,6 +53,8 @@ class ArenaParams:
             raise ValueError(f"arena.grid_shape = {list(self.grid_shape)} must be [n_rows, n_cols], both at least 1")
         if self.grid_align not in GRID_ALIGNS:
             raise ValueError(f"arena.grid_align = {self.grid_align!r} must be one of {list(GRID_ALIGNS)}")
+        if not 0 <= self.grid_slack < 1:
+            raise ValueError(f"arena.grid_slack = {self.grid_slack} must lie in [0, 1) (a fraction of a cell)")
 
 
 @dataclass(frozen=True)
@@ -65,11 +69,11 @@ class World:
 
 
 def make_arena(params: ArenaParams) -> Arena:
-    """The arena from its rectangles, or from a ROS map (moved into the field frame) when ``map_yaml`` is set."""
+    """The arena from its rectangles, or from a ROS map (in the field frame, see ``map_offset``) with ``map_yaml``."""
     if params.map_yaml:
         arena = load_ros_map(params.map_yaml, name=params.name)
-        dx, dy = (float(v) for v in params.map_offset)
-        return translated(arena, -dx, -dy) if dx or dy else arena
+        offset = None if params.map_offset is None else (float(params.map_offset[0]), float(params.map_offset[1]))
+        return in_field_frame(arena, offset)
     return arena_from_spec(params.name, params.size, params.obstacles, params.zones)
 
 
@@ -83,6 +87,7 @@ def make_grid(arena: Arena, params: ArenaParams, extra_boxes: tuple = ()) -> Gri
         origin=None if params.grid_origin is None else (float(params.grid_origin[0]), float(params.grid_origin[1])),
         cells=None if params.grid_shape is None else (int(params.grid_shape[0]), int(params.grid_shape[1])),
         align=params.grid_align,
+        slack=float(params.grid_slack),
     )
 
 
@@ -102,7 +107,7 @@ def make_world(arena_params: ArenaParams, case: Case) -> World:
         )
         raise ArenaError(
             f"case.start = {list(case.start)} falls in cell {start_cell}, {where} {grid.describe()} "
-            "(arena.grid_origin and arena.grid_shape place the grid explicitly)"
+            "(arena.grid_origin, arena.grid_shape and arena.grid_slack place the grid)"
         )
     return World(arena, case, grid, robot_size, enemy_size)
 

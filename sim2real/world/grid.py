@@ -36,7 +36,8 @@ class Grid:
 
     ``extra_boxes`` are corner arrays (4, 2) of further obstacles, for example the enemy robots of a case.
     ``origin`` (map frame, metres) and ``cells`` (n_rows, n_cols) fix the grid's placement and size; None derives
-    them from the field (whole cells that fit, placed by ``align``: one of :data:`GRID_ALIGNS`).
+    them from the field (whole cells that fit, placed by ``align``: one of :data:`GRID_ALIGNS`). ``slack``: a field
+    up to this fraction of a cell short of another whole cell still gets it (a map a pixel or two short).
     """
 
     arena: Arena
@@ -46,12 +47,15 @@ class Grid:
     origin: tuple[float, float] | None = None
     cells: tuple[int, int] | None = None
     align: str = "centre"
+    slack: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.cell_size > 0:
             raise ArenaError(f"arena.cell_size = {self.cell_size} must be positive (metres)")
         if self.align not in GRID_ALIGNS:
             raise ArenaError(f"arena.grid_align = {self.align!r} must be one of {list(GRID_ALIGNS)}")
+        if not 0 <= self.slack < 1:
+            raise ArenaError(f"arena.grid_slack = {self.slack} must lie in [0, 1) (a fraction of a cell)")
         if self.n_rows < 1 or self.n_cols < 1:
             raise ArenaError(
                 f"arena.cell_size = {self.cell_size} m is larger than the {self.arena.width:g} x "
@@ -74,13 +78,13 @@ class Grid:
     def n_cols(self) -> int:
         if self.cells is not None:
             return int(self.cells[1])
-        return int(np.floor(self.arena.width / self.cell_size + 1e-9))
+        return int(np.floor(self.arena.width / self.cell_size + self.slack + 1e-9))
 
     @property
     def n_rows(self) -> int:
         if self.cells is not None:
             return int(self.cells[0])
-        return int(np.floor(self.arena.height / self.cell_size + 1e-9))
+        return int(np.floor(self.arena.height / self.cell_size + self.slack + 1e-9))
 
     @property
     def shape(self) -> tuple[int, int]:
