@@ -1,5 +1,5 @@
 # sim2real-train: the primary config. Every key is overridable on the command line (key=value).
-# The schema is sim2real.config.schema.TrainConfig; each group is validated against its dataclass.
+# The schema is sim2real.experiment.config.schema.TrainConfig; each group is validated against its dataclass.
 defaults:
   - train_schema
   - task: arena
@@ -38,4 +38,4 @@ hydra:
     chdir: false
   callbacks:
     run_dir_guard:  # refuses a run or sweep dir that holds runs before Hydra writes into it; reports refused jobs
-      _target_: sim2real.cli.guard.RunDirGuard
+      _target_: sim2real.apps.guard.RunDirGuard

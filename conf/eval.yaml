@@ -1,5 +1,5 @@
 # sim2real-eval: the primary config. Zero-shot transfer: test a trained run's final greedy policy on a backend.
-# Schema: sim2real.config.schema.EvalAppConfig; the run's own algo, arena, case and detection are used.
+# Schema: sim2real.experiment.config.schema.EvalAppConfig; the run's own algo, arena, case and detection are used.
 defaults:
   - eval_schema
   - optional backend_schema@backend: ${backend}

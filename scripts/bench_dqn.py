@@ -16,15 +16,15 @@ import json
 import os
 import statistics
 
-os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # as sim2real-train does (see sim2real/cli/train.py)
+os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # as sim2real-train does (see sim2real/apps/train.py)
 
 import torch
 
 from sim2real.agents.dqn import make_agent
 from sim2real.agents.dqn_params import DQNParams
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.runner.checkpoint import seed_everything
-from sim2real.runner.episode import run_episode
+from sim2real.experiment.runner.checkpoint import seed_everything
+from sim2real.experiment.runner.episode import run_episode
 
 TARGET_S = 0.1
 

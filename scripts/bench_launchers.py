@@ -39,7 +39,7 @@ def sweep_command(*, launcher: str, jobs: int, algo: str, seeds: int, episodes: 
     # submitit's local executor starts every job at once (it has no parallelism setting)
     parallel = {"joblib": [f"hydra.launcher.n_jobs={jobs}"], "ray": [f"hydra.launcher.ray.init.num_cpus={jobs}"]}
     return [
-        sys.executable, "-c", "from sim2real.cli.train import main; main()", "-m",
+        sys.executable, "-c", "from sim2real.apps.train import main; main()", "-m",
         *LAUNCHERS[launcher], *parallel.get(launcher, []),
         f"algo={algo}", f"seed=range({seeds})", f"train.episodes={episodes}", "eval.episodes=0",
         "output.progress=false", f"hydra.sweep.dir={out}",

@@ -111,7 +111,7 @@ def run_real_runner(case: str, backend: str, seed: int, episodes: int, tests: in
 
     with tempfile.TemporaryDirectory() as tmp:
         args = [
-            sys.executable, "-c", "from sim2real.cli.train import main; main()",
+            sys.executable, "-c", "from sim2real.apps.train import main; main()",
             "algo=pilco", f"case={case}", f"backend={backend}", f"seed={seed}",
             f"train.episodes={episodes}", f"eval.episodes={tests}", "output.progress=false",
             f"hydra.run.dir={tmp}/run",

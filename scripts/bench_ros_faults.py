@@ -24,10 +24,10 @@ import statistics
 import sys
 import time
 
-from sim2real.backends.base import RobotUnavailable
-from sim2real.backends.ros import RosBackend, RosParams
-from sim2real.config.presets import build_params, preset
-from sim2real.sensing.scan import Pose2D
+from sim2real.core.types import Pose2D
+from sim2real.experiment.config.presets import build_params, preset
+from sim2real.robots.base import RobotUnavailable
+from sim2real.robots.ros.backend import RosBackend, RosParams
 from sim2real.world.build import make_world, world_params
 
 

@@ -21,9 +21,9 @@ import json
 
 import yaml
 
-from sim2real.config.presets import preset
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.oracle import expected_reward_map
+from sim2real.envs.oracle import expected_reward_map
+from sim2real.experiment.config.presets import preset
 
 
 def nominal_path_expected(env: ArenaEnv, actions: tuple[int, ...], scans_per_cell: int = 32) -> float:

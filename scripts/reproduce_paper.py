@@ -30,7 +30,7 @@ from concurrent.futures import ThreadPoolExecutor
 from datetime import datetime
 from pathlib import Path
 
-TRAIN = [sys.executable, "-c", "from sim2real.cli.train import main; main()"]
+TRAIN = [sys.executable, "-c", "from sim2real.apps.train import main; main()"]
 PAPER_LEARNING_RATES = (0.001, 0.01, 0.1)
 
 
@@ -74,7 +74,7 @@ def multirun(args: argparse.Namespace, stage: str, overrides: list[str]) -> list
 
 def dqn_sweep_rates() -> list[float]:
     """The paper's learning rates except the DQL preset's own (its runs are in the main grid already)."""
-    from sim2real.config.presets import preset
+    from sim2real.experiment.config.presets import preset
 
     default = float(preset("algo", "dqn")["lr"])
     return [lr for lr in PAPER_LEARNING_RATES if abs(lr - default) > 1e-12]
@@ -154,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     plot = ["sim2real-plot", str(args.out), "--out", str(args.out / "plots"), "--formats", "png,pdf"]
     print("$", shlex.join(plot))
     if not args.dry_run:
-        from sim2real.cli.plot import main as plot_main
+        from sim2real.apps.plot import main as plot_main
 
         if plot_main(plot[1:]):
             failures.append("plots")

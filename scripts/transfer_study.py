@@ -34,7 +34,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-TRAIN = [sys.executable, "-c", "from sim2real.cli.train import main; main()"]
+TRAIN = [sys.executable, "-c", "from sim2real.apps.train import main; main()"]
 ALGOS = ("pilco", "dqn")
 
 
@@ -120,7 +120,7 @@ def summarize(out: Path) -> int:
     """``sim2real-plot <out>`` into ``<out>/plots`` and one JSON line per row of ``transfer_summary.csv``."""
     import pandas as pd
 
-    from sim2real.cli.plot import main as plot_main
+    from sim2real.apps.plot import main as plot_main
 
     plot = ["sim2real-plot", str(out), "--out", str(out / "plots"), "--formats", "png", "-q"]
     print("$", shlex.join(plot), flush=True)

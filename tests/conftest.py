@@ -13,7 +13,7 @@ os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # before anything imports numba
 # hypothesis keeps its example database and caches in ./.hypothesis by default: tests write only to temporary dirs
 os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", os.path.join(tempfile.gettempdir(), "sim2real-hypothesis"))
 
-TRAIN = [sys.executable, "-c", "from sim2real.cli.train import main; main()"]
+TRAIN = [sys.executable, "-c", "from sim2real.apps.train import main; main()"]
 
 
 def subprocess_env() -> dict[str, str]:
@@ -36,7 +36,7 @@ def run_train(tmp_path):
 @pytest.fixture
 def train_cli(monkeypatch, tmp_path):
     """Call ``sim2real-train ARGS`` in this process (cwd ``tmp_path``); returns the exit code (0 when it returns)."""
-    from sim2real.cli.train import main
+    from sim2real.apps.train import main
 
     monkeypatch.chdir(tmp_path)
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from sim2real.config.presets import preset
+from sim2real.experiment.config.presets import preset
 from sim2real.world.arena import ArenaError, arena_from_spec
 from sim2real.world.build import ArenaParams, make_arena
 from sim2real.world.grid import Grid

@@ -5,9 +5,9 @@ from collections import deque
 import numpy as np
 import pytest
 
-from sim2real.config.presets import ConfigError
+from sim2real.core.errors import ConfigError
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.oracle import solve_case, visibility_map
+from sim2real.envs.oracle import solve_case, visibility_map
 from sim2real.world.arena import ArenaError
 
 

@@ -7,9 +7,9 @@ from hydra import compose, initialize_config_module
 from omegaconf import OmegaConf
 
 from sim2real.agents.dqn_params import DQNParams
-from sim2real.backends.sim import SimParams
-from sim2real.cli.train import build_env, validate
-from sim2real.config.schema import packaged_options, register_configs
+from sim2real.apps.train import build_env, validate
+from sim2real.experiment.config.schema import packaged_options, register_configs
+from sim2real.robots.sim import SimParams
 from sim2real.world.build import ArenaParams
 from sim2real.world.case import Case
 from sim2real.world.rosmap import write_ros_map
@@ -59,8 +59,8 @@ def test_every_backend_option_composes_typed(option):
     if cfg.backend.kind == "sim":
         assert OmegaConf.get_type(cfg.backend) is SimParams
         assert build_env(cfg).backend_params.name == option
-    elif importlib.util.find_spec("sim2real.backends.ros_params") is not None:
-        from sim2real.backends.ros_params import RosParams
+    elif importlib.util.find_spec("sim2real.robots.ros.params") is not None:
+        from sim2real.robots.ros.params import RosParams
 
         assert OmegaConf.get_type(cfg.backend) is RosParams
         OmegaConf.to_object(cfg.backend)  # runs its range checks; connecting needs a robot

@@ -1,12 +1,12 @@
 import numpy as np
 import pytest
 
-from sim2real.backends.sim import static_scene
+from sim2real.core.types import Pose2D, Scan
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.oracle import visibility_map
+from sim2real.envs.oracle import visibility_map
 from sim2real.sensing.detection import DetectionParams, detect_enemies
 from sim2real.sensing.lidar import simulate_scan
-from sim2real.sensing.scan import Pose2D, Scan
+from sim2real.sensing.visibility import static_scene
 from sim2real.world.geometry import Boxes, box_corners, convex_polygons_overlap
 
 

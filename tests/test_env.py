@@ -86,7 +86,7 @@ def test_invalid_action_is_rejected():
 
 
 def test_every_move_names_its_outcome_and_a_refused_move_costs_refused_move_s():
-    from sim2real.config.presets import preset
+    from sim2real.experiment.config.presets import preset
 
     env = ArenaEnv(case="1v1", backend="sim")
     env.reset(seed=0)

@@ -7,13 +7,14 @@ import numpy as np
 import pytest
 import yaml
 
-from sim2real.backends.gap_params import GapParams
-from sim2real.backends.sim import SimParams
-from sim2real.config.presets import ConfigError, build_params, preset
+from sim2real.core.errors import ConfigError
+from sim2real.core.types import Pose2D
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.oracle import solve_field
+from sim2real.envs.oracle import solve_field
+from sim2real.experiment.config.presets import build_params, preset
+from sim2real.robots.gap_params import GapParams
+from sim2real.robots.sim import SimParams
 from sim2real.sensing.lidar import simulate_scan
-from sim2real.sensing.scan import Pose2D
 
 GOLDEN = Path(__file__).parent / "data" / "twin_golden_rows.json"
 ACTIONS = [0, 0, 1, 1, 0, 3, 2, 1, 0, 3]

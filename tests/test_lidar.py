@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
+from sim2real.core.types import Pose2D
+from sim2real.core.types import Pose2D as P
 from sim2real.sensing.lidar import LidarSpec, cast_rays, simulate_scan
-from sim2real.sensing.scan import Pose2D
-from sim2real.sensing.scan import Pose2D as P
 from sim2real.world.geometry import Boxes, Rect, box_corners
 
 

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.oracle import optimal_episode, solve_case, visibility_map
+from sim2real.envs.oracle import optimal_episode, solve_case, visibility_map
 from sim2real.world.arena import arena_from_spec
 from sim2real.world.grid import Grid
 

@@ -21,9 +21,9 @@ from sim2real.agents.pilco.rollout import (
     expected_return,
 )
 from sim2real.agents.pilco.task import PilcoTask
-from sim2real.config.presets import build_params, preset
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.oracle import solve_case
+from sim2real.envs.oracle import solve_case
+from sim2real.experiment.config.presets import build_params, preset
 
 torch.set_num_threads(1)
 

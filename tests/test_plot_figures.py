@@ -10,16 +10,16 @@ import pytest
 
 os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
 
-from sim2real.cli.plot import main
-from sim2real.plotting import curves
-from sim2real.plotting.fake_runs import FakeRunSpec, write_fake_run
-from sim2real.plotting.groups import group_runs
-from sim2real.plotting.options import PlotOptions
-from sim2real.plotting.report import plot_directory
-from sim2real.plotting.runs import discover_runs
-from sim2real.plotting.sim_vs_real import compared_groups
-from sim2real.plotting.sweep import sweep_panels
-from sim2real.plotting.trajectories import greedy_path
+from sim2real.analysis import curves
+from sim2real.analysis.fake_runs import FakeRunSpec, write_fake_run
+from sim2real.analysis.groups import group_runs
+from sim2real.analysis.options import PlotOptions
+from sim2real.analysis.report import plot_directory
+from sim2real.analysis.runs import discover_runs
+from sim2real.analysis.sim_vs_real import compared_groups
+from sim2real.analysis.sweep import sweep_panels
+from sim2real.analysis.trajectories import greedy_path
+from sim2real.apps.plot import main
 
 FIGURE_FILES = [
     "curves_1v1.png", "curves_1v2.png", "lr_sweep.png", "test_rewards.png", "sim_vs_real.png", "trajectories.png",

@@ -10,9 +10,9 @@ import yaml
 
 os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
 
-from sim2real.plotting.groups import group_runs, primary_groups
-from sim2real.plotting.runs import discover_runs, load_run
-from sim2real.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
+from sim2real.analysis.groups import group_runs, primary_groups
+from sim2real.analysis.runs import discover_runs, load_run
+from sim2real.experiment.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
 
 HEADER = ",".join(EPISODE_COLUMNS)
 
@@ -192,7 +192,7 @@ def test_an_unreadable_subfolder_is_named_instead_of_skipped_in_silence(tmp_path
 
 
 def test_variants_that_tie_for_a_figure_get_a_note(tmp_path: Path) -> None:
-    from sim2real.plotting.groups import tied_variant_notes
+    from sim2real.analysis.groups import tied_variant_notes
 
     for lr in (0.01, 0.1):
         write_run(tmp_path / f"lr{lr}", overrides=["algo=dqn", f"algo.lr={lr}", "seed=0"],

@@ -10,17 +10,17 @@ import pandas as pd
 import pytest
 from test_plot_inputs import write_run
 
-from sim2real.plotting.groups import group_runs
-from sim2real.plotting.measures import reaching
-from sim2real.plotting.runs import discover_runs
-from sim2real.plotting.stats import (
+from sim2real.analysis.groups import group_runs
+from sim2real.analysis.measures import reaching
+from sim2real.analysis.runs import discover_runs
+from sim2real.analysis.stats import (
     first_reaching,
     mean_band,
     rolling_mean,
     t_quantile_975,
     time_grid_matrix,
 )
-from sim2real.plotting.summary import summary_table, write_summary
+from sim2real.analysis.summary import summary_table, write_summary
 
 
 def rows(rewards: list[float], compute: float, exec_s: float, tests: list[float] = (), seed: int = 0) -> list[str]:

@@ -11,12 +11,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sim2real.plotting.fake_runs import FakeRunSpec, write_fake_run
-from sim2real.plotting.groups import group_runs
-from sim2real.plotting.options import PlotOptions
-from sim2real.plotting.report import plot_directory
-from sim2real.plotting.runs import discover_runs
-from sim2real.plotting.transfer import summary_rows, transfer_table
+from sim2real.analysis.fake_runs import FakeRunSpec, write_fake_run
+from sim2real.analysis.groups import group_runs
+from sim2real.analysis.options import PlotOptions
+from sim2real.analysis.report import plot_directory
+from sim2real.analysis.runs import discover_runs
+from sim2real.analysis.transfer import summary_rows, transfer_table
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "transfer_study.py"
 
@@ -103,7 +103,7 @@ def test_the_study_script_prints_its_commands_and_summarises(study: Path, tmp_pa
 
 
 def test_paired_tests_compare_the_same_seeds() -> None:
-    from sim2real.plotting.transfer import TransferOutcome, paired_tests
+    from sim2real.analysis.transfer import TransferOutcome, paired_tests
 
     def outcome(mode: str, gap: str, seed: int, reward: float) -> TransferOutcome:
         return TransferOutcome("dqn", "1v2", gap, mode, seed, 8.0, None, None, 10, 60.0, reward, 7.9)

@@ -16,13 +16,15 @@ from hypothesis import strategies as st
 
 from sim2real.agents.dqn_params import DQNParams
 from sim2real.agents.registry import params_class
-from sim2real.backends.ros_params import RosParams
-from sim2real.backends.sim import SimParams, world_scene
-from sim2real.config.presets import ConfigError, build_params, preset
-from sim2real.config.schema import EvalSection, OutputSection, TrainSection
+from sim2real.core.errors import ConfigError
+from sim2real.core.types import Pose2D
+from sim2real.experiment.config.presets import build_params, preset
+from sim2real.experiment.config.schema import EvalSection, OutputSection, TrainSection
+from sim2real.robots.ros.params import RosParams
+from sim2real.robots.sim import SimParams
 from sim2real.sensing.detection import DetectionParams, detect_enemies
 from sim2real.sensing.lidar import LidarSpec, cast_rays, simulate_scan
-from sim2real.sensing.scan import Pose2D
+from sim2real.sensing.visibility import world_scene
 from sim2real.world.arena import ArenaError, arena_from_spec
 from sim2real.world.build import ArenaParams
 from sim2real.world.case import Case

@@ -5,9 +5,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim2real.backends.sim import SimParams
-from sim2real.config.presets import ConfigError, build_params, preset
+from sim2real.core.errors import ConfigError
 from sim2real.envs.arena_env import ArenaEnv
+from sim2real.experiment.config.presets import build_params, preset
+from sim2real.robots.sim import SimParams
 from sim2real.world.arena import ArenaError, arena_from_spec
 from sim2real.world.build import ArenaParams
 from sim2real.world.grid import Grid

@@ -15,15 +15,15 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sim2real.backends.base import RobotUnavailable
-from sim2real.backends.ros import RosBackend, RosParams
-from sim2real.backends.sim import SimParams
-from sim2real.config.presets import build_params, preset
+from sim2real.apps.emulator.faults import EmulatorFaults
+from sim2real.apps.emulator.server import EmulatorTopics, RobotEmulator
+from sim2real.core.types import Pose2D
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.oracle import solve_case
-from sim2real.ros.emulator import EmulatorTopics, RobotEmulator
-from sim2real.ros.faults import EmulatorFaults
-from sim2real.sensing.scan import Pose2D
+from sim2real.envs.oracle import solve_case
+from sim2real.experiment.config.presets import build_params, preset
+from sim2real.robots.base import RobotUnavailable
+from sim2real.robots.ros.backend import RosBackend, RosParams
+from sim2real.robots.sim import SimParams
 from sim2real.world.build import World, make_world, world_params
 
 pytestmark = pytest.mark.timeout(60)

@@ -10,9 +10,9 @@ import sys
 
 import pytest
 
-from sim2real.backends.ros import RosBackend, RosParams
-from sim2real.cli.emulator import build_parser, emulator_from_args, main
-from sim2real.config.presets import build_params, preset
+from sim2real.apps.emulator.cli import build_parser, emulator_from_args, main
+from sim2real.experiment.config.presets import build_params, preset
+from sim2real.robots.ros.backend import RosBackend, RosParams
 from sim2real.world.build import make_world, world_params
 
 pytestmark = pytest.mark.timeout(60)
@@ -34,7 +34,7 @@ def test_fault_flags_reach_the_emulator() -> None:
 
 
 def test_console_script_serves_a_backend_and_stops_on_ctrl_c() -> None:
-    command = [sys.executable, "-c", "from sim2real.cli.emulator import main; raise SystemExit(main())"]
+    command = [sys.executable, "-c", "from sim2real.apps.emulator.cli import main; raise SystemExit(main())"]
     process = subprocess.Popen(
         [*command, "--host", "127.0.0.1", "--port", "0", "--time-scale", "1000", "--robot", "sim"],
         stdout=subprocess.PIPE,

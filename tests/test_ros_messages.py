@@ -7,11 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from sim2real.backends.ros_params import RosParams
-from sim2real.config.presets import ConfigError, build_params, preset
-from sim2real.ros import messages as m
-from sim2real.ros.link import Backoff
-from sim2real.sensing.scan import Pose2D, Scan
+from sim2real.core.errors import ConfigError
+from sim2real.core.types import Pose2D, Scan
+from sim2real.experiment.config.presets import build_params, preset
+from sim2real.robots.ros import messages as m
+from sim2real.robots.ros.link import Backoff
+from sim2real.robots.ros.params import RosParams
 
 
 @pytest.mark.parametrize("name", ["ros", "ros_roborts", "ros_nav2"])

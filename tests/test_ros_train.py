@@ -11,17 +11,17 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from sim2real.backends.sim import SimParams
-from sim2real.ros.emulator import RobotEmulator
-from sim2real.ros.faults import EmulatorFaults
-from sim2real.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
+from sim2real.apps.emulator.faults import EmulatorFaults
+from sim2real.apps.emulator.server import RobotEmulator
+from sim2real.experiment.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
+from sim2real.robots.sim import SimParams
 from sim2real.world.build import make_world, world_params
 
 pytestmark = [
     pytest.mark.timeout(240),
     pytest.mark.skipif(
-        importlib.util.find_spec("sim2real.cli.train") is None,
-        reason="sim2real-train (sim2real/cli/train.py) is absent",
+        importlib.util.find_spec("sim2real.apps.train") is None,
+        reason="sim2real-train (sim2real/apps/train.py) is absent",
     ),
 ]
 

@@ -15,7 +15,7 @@ import torch
 import yaml
 from conftest import start_train, subprocess_env, wait_for_rows
 
-from sim2real.runner.rundir import LOCK_NAME, RunDirInUse, hold_run_dir
+from sim2real.experiment.runner.rundir import LOCK_NAME, RunDirInUse, hold_run_dir
 
 DQN = ["algo=dqn", "algo.hidden_sizes=[16,16]", "seed=4", "eval.episodes=2", "output.progress=false"]
 
@@ -59,8 +59,9 @@ def test_a_second_process_is_refused_and_a_killed_holder_leaves_no_stale_lock(ru
 
 def test_the_lock_is_reentrant_in_one_process_and_exclusive_across_processes(tmp_path) -> None:
     holder = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time; from pathlib import Path; from sim2real.runner.rundir import "
-         "hold_run_dir\nwith hold_run_dir(Path(sys.argv[1])):\n    print('held', flush=True); time.sleep(60)",
+        [sys.executable, "-c", "import sys, time; from pathlib import Path; "
+         "from sim2real.experiment.runner.rundir import hold_run_dir\n"
+         "with hold_run_dir(Path(sys.argv[1])):\n    print('held', flush=True); time.sleep(60)",
          str(tmp_path)],
         stdout=subprocess.PIPE, text=True, env=subprocess_env(),
     )  # fmt: skip

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from sim2real.agents.random_agent import RandomAgent
-from sim2real.runner.episode import action_cell, env_action, run_episode, step_row
+from sim2real.experiment.runner.episode import action_cell, env_action, run_episode, step_row
 
 
 def test_action_cell_writes_indices_numbers_and_lists():

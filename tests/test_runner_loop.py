@@ -9,11 +9,11 @@ import pandas as pd
 import pytest
 from hydra import compose, initialize_config_module
 
-from sim2real.backends.base import RobotUnavailable
-from sim2real.cli.train import build_run
-from sim2real.config.schema import register_configs
-from sim2real.runner.progress import Progress
-from sim2real.runner.run import RunStopped, run_training
+from sim2real.apps.train import build_run
+from sim2real.experiment.config.schema import register_configs
+from sim2real.experiment.runner.progress import Progress
+from sim2real.experiment.runner.run import RunStopped, run_training
+from sim2real.robots.base import RobotUnavailable
 
 register_configs()
 TIMED = ["compute_s", "wall_s"]

@@ -26,6 +26,10 @@ def test_wheel_contains_every_config(tmp_path):
     expected = {"config.yaml", "algo/dqn.yaml", "algo/random.yaml", "hydra/launcher/slurm.yaml"}
     assert {f"sim2real/conf/{name}" for name in expected} <= shipped
     assert shipped <= names
-    assert {"sim2real/cli/train.py", "sim2real/runner/run.py", "sim2real/config/schema.py"} <= names
+    assert {
+        "sim2real/apps/train.py",
+        "sim2real/experiment/runner/run.py",
+        "sim2real/experiment/config/schema.py",
+    } <= names
     entry_points = next(n for n in names if n.endswith("entry_points.txt"))
-    assert "sim2real-train = sim2real.cli.train:main" in zipfile.ZipFile(wheel).read(entry_points).decode()
+    assert "sim2real-train = sim2real.apps.train:main" in zipfile.ZipFile(wheel).read(entry_points).decode()

@@ -9,7 +9,7 @@ import pytest
 import torch
 import yaml
 
-from sim2real.runner.transfer import TransferError, find_source_run
+from sim2real.experiment.runner.transfer import TransferError, find_source_run
 
 DQN_FAST = ["algo=dqn", "algo.hidden_sizes=[16,16]", "algo.buffer_size=500", "algo.batch_size=8"]
 PILCO_FAST = ["algo=pilco", "algo.random_episodes=1", "algo.model_iterations=5", "algo.policy_iterations=3",
@@ -19,7 +19,7 @@ PILCO_FAST = ["algo=pilco", "algo.random_episodes=1", "algo.model_iterations=5",
 @pytest.fixture
 def eval_cli(monkeypatch, tmp_path):
     """Call ``sim2real-eval ARGS`` in this process (cwd ``tmp_path``); returns the exit code."""
-    from sim2real.cli.eval import main
+    from sim2real.apps.eval import main
 
     monkeypatch.chdir(tmp_path)
 

@@ -1,6 +1,6 @@
 # @package backend.gap
 # No reality gap: the simulated field is the nominal arena (the twin of today, row for row).
-# Schema and meaning of every key: sim2real.backends.gap_params.GapParams (README: "The reality gap").
+# Schema and meaning of every key: sim2real.robots.gap_params.GapParams (README: "The reality gap").
 name: none
 obstacle_shift_m: 0.0
 obstacle_rotation_deg: 0.0

@@ -12,7 +12,7 @@ import numpy as np
 
 
 class Agent(Protocol):
-    """An algorithm driven by :mod:`sim2real.runner`."""
+    """An algorithm driven by :mod:`sim2real.experiment.runner`."""
 
     def act(self, obs: np.ndarray, explore: bool) -> int:
         """The action for ``obs``; ``explore`` is True while training and False in test episodes (greedy)."""

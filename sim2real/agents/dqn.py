@@ -29,7 +29,7 @@ from tianshou.utils.net.common import Net
 from tianshou.utils.torch_utils import policy_within_training_step
 
 from sim2real.agents.dqn_params import DQNParams
-from sim2real.config.presets import ConfigError
+from sim2real.core.errors import ConfigError
 
 #: bytes per stored transition besides the two observations: action (int64), reward (float64), three flags
 _TRANSITION_OVERHEAD_BYTES = 8 + 8 + 3

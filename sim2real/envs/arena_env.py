@@ -11,10 +11,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sim2real.backends.base import Backend, MoveOutcome
-from sim2real.backends.factory import make_backend
-from sim2real.config.presets import build_params, preset
-from sim2real.oracle import (
+from sim2real.core.types import Pose2D
+from sim2real.envs.oracle import (
     OracleResult,
     expected_reward_map,
     solve_expected,
@@ -22,8 +20,10 @@ from sim2real.oracle import (
     solve_visibility,
     visibility_map,
 )
+from sim2real.experiment.config.presets import build_params, preset
+from sim2real.robots.base import Backend, MoveOutcome
+from sim2real.robots.factory import make_backend
 from sim2real.sensing.detection import Detection, DetectionParams, detect_enemies
-from sim2real.sensing.scan import Pose2D
 from sim2real.world.arena import ArenaError
 from sim2real.world.build import ArenaParams, World, make_world, world_params
 from sim2real.world.case import Case
@@ -58,7 +58,7 @@ class ArenaEnv(gym.Env):
     ``true_y`` (ground truth, NaN on a real robot), ``true_visible`` (-1 when unknown), ``robot_s``
     (robot-clock seconds of the iteration), ``exec_s`` (= robot_s / real_time_factor, or measured), ``reached``,
     ``message``, ``outcome`` (why: reached, blocked, off_field, refused, nav_failed, aborted, timeout,
-    disconnected; :data:`sim2real.backends.base.Outcome`), ``cell`` (row, col of the commanded cell).
+    disconnected; :data:`sim2real.robots.base.Outcome`), ``cell`` (row, col of the commanded cell).
     Failed moves are logged (logger ``sim2real.env``): at INFO on a real robot, at DEBUG on the simulators.
     """
 

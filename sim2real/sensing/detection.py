@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sim2real.core.types import Pose2D, Scan
 from sim2real.sensing.lidar import LidarSpec
-from sim2real.sensing.scan import Pose2D, Scan
 from sim2real.world.arena import Arena
 
 

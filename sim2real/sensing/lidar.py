@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim2real.sensing.scan import Pose2D, Scan
+from sim2real.core.types import Pose2D, Scan
 from sim2real.world.geometry import Boxes
 
 

@@ -114,7 +114,7 @@ def make_world(arena_params: ArenaParams, case: Case) -> World:
 
 def world_params(arena: str | Mapping[str, Any] | ArenaParams, case: str | Mapping[str, Any] | Case):
     """Resolve preset names or mappings into (ArenaParams, Case)."""
-    from sim2real.config.presets import build_params, preset
+    from sim2real.experiment.config.presets import build_params, preset
 
     arena_values = preset("arena", arena) if isinstance(arena, str) else arena
     case_values = preset("case", case) if isinstance(case, str) else case

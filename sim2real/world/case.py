@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim2real.sensing.scan import Pose2D
+from sim2real.core.types import Pose2D
 from sim2real.world.arena import Arena, ArenaError
 from sim2real.world.geometry import box_corners, convex_polygons_overlap
 

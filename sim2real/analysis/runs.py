@@ -1,0 +1,268 @@
+"""Finding and loading the run directories that ``sim2real-train`` writes.
+
+A run directory holds ``episodes.csv``, ``steps.csv`` (optional for plotting) and ``.hydra/config.yaml`` plus
+``.hydra/overrides.yaml``. Anything that does not look like a finished or running run (no config, no CSV rows,
+a header that is not the schema of :mod:`sim2real.experiment.runner.schema`) is skipped with a warning naming
+the file; a run that is still going (its last CSV line half-written) is read up to its last complete line. Rows
+that cannot be right are dropped with a warning: duplicated episode indices (two processes wrote the run; the first
+row of each is kept) and arena rewards outside 0..n_iterations. A folder that cannot be read is named in a warning.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import yaml
+
+from sim2real.envs.gym_task import run_labels
+from sim2real.experiment.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
+
+#: Columns that must hold numbers in every kept row (rows where they do not are dropped with a warning);
+#: ``optimal_reward`` may be empty (a Gymnasium task whose optimum is unknown).
+EPISODE_NUMERIC = ("episode", "reward", "n_iterations", "compute_s", "exec_s")
+STEP_NUMERIC = ("episode", "t")
+_TEXT_COLUMNS = ("phase", "algo", "case", "backend", "outcome")
+#: Columns that identify a row: a second row with the same values is a duplicate.
+EPISODE_KEY = ("phase", "episode")
+STEP_KEY = ("phase", "episode", "t")
+
+
+class RunSkipped(Exception):
+    """A directory or file that cannot be used; the message names the file and the reason."""
+
+
+@dataclass(eq=False)
+class Run:
+    """One training run: its identity, configuration and logged rows.
+
+    Attributes:
+        path: the run directory.
+        algo, case, backend: ``cfg.algo.name``, ``cfg.case.name``, ``cfg.backend.name`` (a Gymnasium task:
+            ``cfg.task.name`` and ``gym``, as in the CSV columns).
+        seed: ``cfg.seed``.
+        config: the resolved ``.hydra/config.yaml`` as plain Python values.
+        overrides: the command-line overrides of this job (``.hydra/overrides.yaml``), e.g. ``algo.lr=0.01``.
+        episodes: every row of episodes.csv (train and test phases).
+        steps: every row of steps.csv, or None when it is absent or unusable.
+    """
+
+    path: Path
+    algo: str
+    case: str
+    backend: str
+    seed: int
+    config: dict[str, Any]
+    overrides: tuple[str, ...]
+    episodes: pd.DataFrame
+    steps: pd.DataFrame | None = None
+    variant: tuple[tuple[str, str], ...] = field(default=())
+
+    @property
+    def train(self) -> pd.DataFrame:
+        """Training episodes sorted by episode index."""
+        return self.episodes[self.episodes["phase"] == "train"].sort_values("episode").reset_index(drop=True)
+
+    @property
+    def test(self) -> pd.DataFrame:
+        """Test (greedy evaluation) episodes sorted by episode index."""
+        return self.episodes[self.episodes["phase"] == "test"].sort_values("episode").reset_index(drop=True)
+
+    @property
+    def optimal_reward(self) -> float | None:
+        """The oracle optimum logged with the episodes (None if the column is empty)."""
+        values = self.episodes["optimal_reward"].dropna()
+        return float(values.iloc[0]) if len(values) else None
+
+
+def read_csv_table(path: Path, columns: tuple[str, ...], numeric: tuple[str, ...], warn: list[str]) -> pd.DataFrame:
+    """Read one of the run CSVs, checked against its schema.
+
+    A last line without a newline (the run is still writing it) is dropped; rows whose ``numeric`` columns do not
+    parse are dropped. Both add a note to ``warn``.
+
+    Raises:
+        RunSkipped: the file is unreadable, empty, or its header is not exactly ``columns`` (in any order).
+    """
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as err:
+        raise RunSkipped(f"{path}: cannot be read ({err.strerror})") from err
+    if text and not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]
+        warn.append(f"{path}: dropped a half-written last line (the run may still be going)")
+    if not text.strip():
+        raise RunSkipped(f"{path}: empty file")
+    rows = list(csv.reader(io.StringIO(text)))
+    header = [name.strip() for name in rows[0]]
+    missing = [c for c in columns if c not in header]
+    unknown = [c for c in header if c not in columns]
+    if missing or unknown:
+        raise RunSkipped(f"{path}: columns do not match the schema (missing {missing}, unknown {unknown})")
+    body = [row for row in rows[1:] if row]
+    if ragged := [i + 2 for i, row in enumerate(body) if len(row) != len(header)]:
+        raise RunSkipped(f"{path}: not a readable CSV (line {ragged[0]} has a different number of fields)")
+    table = pd.DataFrame(body, columns=header)
+    return _coerce_numbers(table, path, columns, numeric, warn)
+
+
+def _coerce_numbers(
+    table: pd.DataFrame, path: Path, columns: tuple[str, ...], numeric: tuple[str, ...], warn: list[str]
+) -> pd.DataFrame:
+    for name in columns:
+        if name not in _TEXT_COLUMNS:
+            table[name] = pd.to_numeric(table[name], errors="coerce")
+    bad = table[list(numeric)].isna().any(axis=1)
+    if bad.any():
+        warn.append(f"{path}: dropped {int(bad.sum())} row(s) with missing or non-numeric values")
+        table = table[~bad].reset_index(drop=True)
+    if "phase" in table:
+        table["phase"] = table["phase"].fillna("").str.strip()
+    return table
+
+
+def _read_yaml(path: Path) -> Any:
+    try:
+        return yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError as err:
+        raise RunSkipped(f"{path}: missing") from err
+    except (OSError, yaml.YAMLError) as err:
+        raise RunSkipped(f"{path}: not readable YAML ({str(err).splitlines()[0]})") from err
+
+
+def _identity(config: dict[str, Any], episodes: pd.DataFrame, key: str) -> str:
+    """``cfg.<key>.name``, else the CSV column of the same name."""
+    section = config.get(key)
+    if isinstance(section, dict) and section.get("name") is not None:
+        return str(section["name"])
+    if isinstance(section, str):
+        return section
+    values = episodes[key].dropna().unique() if key in episodes else []
+    if len(values) == 1:
+        return str(values[0])
+    raise RunSkipped(f"cfg.{key}.name is missing and episodes.csv does not name a single {key}")
+
+
+def load_run(path: Path, warn: list[str]) -> Run:
+    """Load the run in directory ``path``.
+
+    Raises:
+        RunSkipped: the directory is not a usable run (the message names the file).
+    """
+    config = _read_yaml(path / ".hydra" / "config.yaml")
+    if not isinstance(config, dict):
+        raise RunSkipped(f"{path / '.hydra' / 'config.yaml'}: not a mapping")
+    overrides_file = path / ".hydra" / "overrides.yaml"
+    overrides = _read_yaml(overrides_file) if overrides_file.exists() else []
+    episodes_file = path / "episodes.csv"
+    if not episodes_file.exists():
+        raise RunSkipped(f"{episodes_file}: missing (the run has not finished an episode)")
+    episodes = read_csv_table(episodes_file, EPISODE_COLUMNS, EPISODE_NUMERIC, warn)
+    episodes = _drop_duplicates(episodes, EPISODE_KEY, episodes_file, warn)
+    if _is_arena_run(config):
+        episodes = _drop_impossible_rewards(episodes, episodes_file, warn)
+    if episodes.empty:
+        raise RunSkipped(f"{episodes_file}: no complete episode rows yet")
+    try:
+        algo, case, backend = (_identity(config, episodes, key) for key in ("algo", "case", "backend"))
+    except RunSkipped as err:
+        raise RunSkipped(f"{path}: {err}") from err
+    task = config.get("task")
+    if isinstance(task, dict) and task.get("env_id"):  # a Gymnasium task, not the arena
+        case, backend = run_labels(task=str(task.get("name")), env_id=task["env_id"], case=case, backend=backend)
+    seed = config.get("seed", episodes["seed"].iloc[0] if "seed" in episodes else 0)
+    return Run(
+        path=path,
+        algo=algo,
+        case=case,
+        backend=backend,
+        seed=int(seed) if pd.notna(seed) else 0,
+        config=config,
+        overrides=tuple(str(o) for o in (overrides or [])),
+        episodes=episodes,
+        steps=_load_steps(path / "steps.csv", warn),
+    )
+
+
+def _drop_duplicates(table: pd.DataFrame, key: tuple[str, ...], path: Path, warn: list[str]) -> pd.DataFrame:
+    """Keep the first row of each ``key``; a second one means two processes wrote the run (or it was copied)."""
+    duplicated = table.duplicated(list(key), keep="first")
+    if duplicated.any():
+        first = table[duplicated].iloc[0]
+        where = ", ".join(f"{k} {first[k]}" for k in key)
+        warn.append(
+            f"{path}: {int(duplicated.sum())} row(s) repeat an earlier ({', '.join(key)}), first at {where}; kept "
+            "the first of each (did two processes write this run?)"
+        )
+        table = table[~duplicated].reset_index(drop=True)
+    return table
+
+
+def _is_arena_run(config: dict[str, Any]) -> bool:
+    """A run of the arena problem (rewards 0/1 per iteration), not of a Gymnasium task (``task.env_id`` set)."""
+    task = config.get("task")
+    return not (isinstance(task, dict) and task.get("env_id"))
+
+
+def _drop_impossible_rewards(table: pd.DataFrame, path: Path, warn: list[str]) -> pd.DataFrame:
+    """Arena episodes earn 0 or 1 per iteration: a reward outside 0..n_iterations is not a real episode."""
+    bad = (table["reward"] < 0) | (table["reward"] > table["n_iterations"])
+    if bad.any():
+        first = table[bad].iloc[0]
+        warn.append(
+            f"{path}: dropped {int(bad.sum())} row(s) whose reward lies outside 0..n_iterations, first "
+            f"{first['phase']} episode {first['episode']:g}: reward {first['reward']:g} of {first['n_iterations']:g}"
+        )
+        table = table[~bad].reset_index(drop=True)
+    return table
+
+
+def _load_steps(path: Path, warn: list[str]) -> pd.DataFrame | None:
+    if not path.exists():
+        return None
+    try:
+        steps = read_csv_table(path, STEP_COLUMNS, STEP_NUMERIC, warn)
+    except RunSkipped as err:
+        warn.append(f"{err} (trajectories of this run are unavailable)")
+        return None
+    return _drop_duplicates(steps, STEP_KEY, path, warn)
+
+
+def candidate_dirs(root: Path, skip: Iterable[Path] = (), warn: list[str] | None = None) -> list[Path]:
+    """Directories under ``root`` (itself included) that hold ``episodes.csv`` or a ``.hydra`` folder.
+
+    A folder that cannot be listed (permissions, a broken mount) adds a warning to ``warn`` instead of being
+    passed over in silence.
+    """
+    skipped = [s.resolve() for s in skip]
+
+    def unreadable(err: OSError) -> None:
+        if warn is not None:
+            warn.append(f"{err.filename}: cannot be read ({err.strerror}); runs inside it are skipped")
+
+    found = set()
+    for folder, subfolders, names in os.walk(root, onerror=unreadable):
+        here = Path(folder)
+        if any(here.resolve().is_relative_to(s) for s in skipped):
+            subfolders.clear()
+            continue
+        if "episodes.csv" in names or (".hydra" in subfolders and (here / ".hydra").is_dir()):
+            found.add(here)
+    return sorted(found)
+
+
+def discover_runs(root: Path, warn: list[str], skip: Iterable[Path] = ()) -> list[Run]:
+    """Every usable run below ``root``; each skipped directory adds a warning to ``warn``."""
+    runs = []
+    for directory in candidate_dirs(root, skip, warn):
+        try:
+            runs.append(load_run(directory, warn))
+        except RunSkipped as err:
+            warn.append(f"skipped run: {err}")
+    return runs

@@ -1,0 +1,128 @@
+"""``sim2real-eval``: zero-shot transfer. Test a trained run's final greedy policy on another backend.
+
+Usage::
+
+    sim2real-eval run=outputs/runs/<date>/<time>_pilco_1v2_sim_s0 backend=twin eval.episodes=10
+    sim2real-eval run=<run dir> backend=twin gap=strong backend.gap.seed=3
+    sim2real-eval -m run=<run dir> gap=none,mild,strong
+
+The evaluation takes the run's own ``algo``, ``arena``, ``case`` and ``detection`` (from its
+``.hydra/config.yaml``) and this command's ``backend`` (with its gap), ``eval``, ``seed`` and ``output``. It is a
+run of ``sim2real-train`` with ``transfer.mode=zero_shot``: its own run dir (``outputs/eval/...``) gets
+``episodes.csv`` and ``steps.csv`` with test rows only, ``checkpoint.pt`` (the unchanged agent) and
+``.hydra/config.yaml``, the config that ran (the command's own composition is kept as ``.hydra/eval.yaml``), so
+``sim2real-plot`` reads it like any run and ``sim2real-train resume=<eval dir>`` continues a stopped one.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import NoReturn
+
+import hydra
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, OmegaConf
+
+from sim2real.apps.train import CONFIG_ERROR_EXIT, ROBOT_UNAVAILABLE_EXIT, RunSetupError, run
+from sim2real.apps.train import _discard_run_dir as discard_setup_files
+from sim2real.experiment.config.schema import TrainConfig, TransferSection, register_configs
+from sim2real.experiment.runner.rundir import RunDirInUse, recorded_run
+from sim2real.experiment.runner.transfer import run_config
+from sim2real.robots.base import RobotUnavailable
+
+LABEL_RESOLVER = "sim2real_run_label"
+
+
+def run_label(run_dir: str) -> str:
+    """``<algo>_<case>_<backend>_s<seed>`` of a run dir (for the evaluation's own dir name), else its folder name."""
+    config = run_config(Path(run_dir).expanduser())
+    if config is None:
+        return Path(run_dir).name or "run"
+    names = [config.get(k, {}).get("name", "?") if isinstance(config.get(k), dict) else "?" for k in ("algo", "case")]
+    backend = config.get("backend", {})
+    return (
+        f"{names[0]}_{names[1]}_{backend.get('name', '?') if isinstance(backend, dict) else '?'}_s{config.get('seed')}"
+    )
+
+
+def evaluation_config(cfg: DictConfig) -> DictConfig:
+    """The sim2real-train config of the evaluation: the source run's, with this command's backend and tests.
+
+    Raises:
+        RunSetupError: ``run`` is not a sim2real-train run dir.
+    """
+    source = Path(str(cfg.run)).expanduser().resolve()
+    saved = run_config(source)
+    if saved is None:
+        raise RunSetupError(f"run={cfg.run}: {source / '.hydra' / 'config.yaml'} is missing (not a sim2real-train run)")
+    merged = OmegaConf.merge(OmegaConf.structured(TrainConfig), OmegaConf.create(saved))
+    merged.backend = cfg.backend
+    merged.eval = cfg.eval
+    merged.output = cfg.output
+    merged.torch_threads = cfg.torch_threads
+    merged.seed = int(saved.get("seed", 0)) if cfg.seed is None else int(cfg.seed)
+    merged.resume = None
+    merged.transfer = TransferSection(mode="zero_shot", source=str(source))
+    if "init_from" in merged.algo:  # the agent comes from the source's checkpoint, not from its warm-start data
+        merged.algo.init_from = None
+        if "init_model" in merged.algo:
+            merged.algo.init_model = False
+    return merged
+
+
+def _fail(message: str, kind: str = "configuration error") -> NoReturn:
+    print(f"sim2real-eval: {kind}: {message}", file=sys.stderr)
+    sys.exit(CONFIG_ERROR_EXIT)
+
+
+def _discard(run_dir: Path) -> None:
+    """Remove what an evaluation that could not start wrote (as sim2real-train does), while it recorded nothing."""
+    if recorded_run(run_dir):
+        return
+    for name in (".hydra/eval.yaml", f"{HydraConfig.get().job.name}.log"):
+        (run_dir / name).unlink(missing_ok=True)
+    discard_setup_files(run_dir)
+
+
+@hydra.main(version_base="1.3", config_path="pkg://sim2real.conf", config_name="eval")
+def _hydra_main(cfg: DictConfig) -> None:
+    from sim2real.experiment.runner.run import CannotResume, RunExists
+
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    try:
+        merged = evaluation_config(cfg)
+        hydra_dir = run_dir / ".hydra"
+        if (hydra_dir / "config.yaml").is_file():
+            os.replace(hydra_dir / "config.yaml", hydra_dir / "eval.yaml")
+        OmegaConf.save(merged, hydra_dir / "config.yaml", resolve=True)
+        code = run(merged, run_dir, resume=False)
+    except (RunDirInUse, RunExists, CannotResume) as err:  # another run's dir: touch nothing
+        _fail(str(err), "refused")
+    except RunSetupError as err:
+        _discard(run_dir)
+        _fail(str(err))
+    except RobotUnavailable as err:
+        _discard(run_dir)
+        print(f"sim2real-eval: the robot is unavailable (while setting up): {err}", file=sys.stderr)
+        code = ROBOT_UNAVAILABLE_EXIT
+    if code:
+        sys.exit(code)
+
+
+def main() -> None:
+    """Console entry point of ``sim2real-eval``."""
+    os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # as sim2real-train: no numba compiles for tianshou
+    args = sys.argv[1:]
+    asks_hydra = any(a.startswith(("-h", "--help", "--hydra-help", "--cfg", "--info", "--version")) for a in args)
+    if not asks_hydra and not any(a.startswith("run=") for a in args):
+        _fail("run=<the trained run dir> is required, e.g. sim2real-eval run=outputs/runs/<date>/<run> backend=twin")
+    register_configs()
+    if not OmegaConf.has_resolver(LABEL_RESOLVER):
+        OmegaConf.register_new_resolver(LABEL_RESOLVER, run_label)
+    _hydra_main()
+
+
+if __name__ == "__main__":
+    main()

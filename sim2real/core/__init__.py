@@ -1,0 +1,1 @@
+"""Types every layer shares: poses, scans, errors."""

@@ -1,0 +1,110 @@
+"""Reading the packaged YAML presets (``conf/<group>/<name>.yaml``) into typed parameter objects.
+
+Hydra composes the same files for ``sim2real-train``; this module serves Python users (``gym.make``) and tests.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from collections.abc import Mapping
+from functools import cache
+from importlib.resources import files
+from typing import Any, TypeVar
+
+import yaml
+from omegaconf import OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from sim2real.core.errors import ConfigError
+
+T = TypeVar("T")
+
+
+#: Field metadata of a float field that may be infinite (NaN never is): ``field(default=..., metadata=ALLOW_INF)``.
+ALLOW_INF: Mapping[str, bool] = {"allow_inf": True}
+
+
+def preset(group: str, name: str) -> dict[str, Any]:
+    """The plain contents of ``conf/<group>/<name>.yaml`` without its Hydra ``defaults`` list."""
+    resource = files("sim2real.conf").joinpath(group, f"{name}.yaml")
+    if not resource.is_file():
+        available = sorted(
+            p.name.removesuffix(".yaml")
+            for p in files("sim2real.conf").joinpath(group).iterdir()
+            if p.name.endswith(".yaml")
+        )
+        raise ConfigError(f"there is no {group} preset {name!r}; available: {available}")
+    data = yaml.safe_load(resource.read_text()) or {}
+    data.pop("defaults", None)
+    return data
+
+
+def build_params(cls: type[T], values: Mapping[str, Any] | Any, key: str) -> T:
+    """Validate ``values`` against dataclass ``cls`` (types, unknown keys, finite numbers, ranges) and build it.
+
+    Every float in ``values`` (nested dataclasses, lists and mappings included) must be finite before the
+    dataclass's own range checks run; a field declared with ``metadata=ALLOW_INF`` may be +-inf, never NaN. A
+    value left as ``???`` (OmegaConf's "must be given") is refused instead of falling back to the default.
+
+    Raises:
+        ConfigError: naming ``key`` and the offending field (the full dotted key).
+    """
+    if isinstance(values, cls):
+        _check_finite(dataclasses.asdict(values), key, _inf_allowed(cls, key))  # type: ignore[arg-type]
+        return values
+    plain = dict(values)
+    _check_given(plain, key)
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(cls), OmegaConf.create(plain))
+        _check_finite(OmegaConf.to_container(merged, resolve=True), key, _inf_allowed(cls, key))
+        return OmegaConf.to_object(merged)  # type: ignore[return-value]
+    except OmegaConfBaseException as err:
+        raise ConfigError(f"{key}: {str(err).splitlines()[0]} (full key: {key}.{err.full_key})") from err
+    except ConfigError:
+        raise
+    except ValueError as err:
+        raise ConfigError(f"{key}: {err}") from err
+
+
+def _check_given(values: Any, key: str) -> None:
+    """Refuse OmegaConf's mandatory marker ``???``: merged over a default it would silently keep the default."""
+    if isinstance(values, Mapping):
+        for name, value in values.items():
+            _check_given(value, f"{key}.{name}")
+    elif isinstance(values, list | tuple):
+        for i, value in enumerate(values):
+            _check_given(value, f"{key}[{i}]")
+    elif values == "???":
+        raise ConfigError(f"{key} = ??? must be given (there is no default): add {key}=<value> to the command line")
+
+
+def _check_finite(values: Any, key: str, allowed: frozenset[str]) -> None:
+    """Raise ConfigError naming the first NaN or infinite float in ``values`` (inf only where ``allowed``)."""
+    if isinstance(values, Mapping):
+        for name, value in values.items():
+            _check_finite(value, f"{key}.{name}", allowed)
+    elif isinstance(values, list | tuple):
+        for i, value in enumerate(values):
+            _check_finite(value, f"{key}[{i}]", allowed)
+    elif isinstance(values, float) and not math.isfinite(values):
+        if math.isinf(values) and key in allowed:
+            return
+        raise ConfigError(f"{key} = {values} must be a finite number")
+
+
+@cache
+def _inf_allowed(cls: type, key: str) -> frozenset[str]:
+    """Full keys of the fields of ``cls`` (and of its nested dataclasses) declared with ``metadata=ALLOW_INF``."""
+    if not dataclasses.is_dataclass(cls):
+        return frozenset()
+    hints = typing.get_type_hints(cls)
+    allowed: set[str] = set()
+    for f in dataclasses.fields(cls):
+        if f.metadata.get("allow_inf"):
+            allowed.add(f"{key}.{f.name}")
+        nested = hints.get(f.name)
+        if isinstance(nested, type) and dataclasses.is_dataclass(nested):
+            allowed |= _inf_allowed(nested, f"{key}.{f.name}")
+    return frozenset(allowed)

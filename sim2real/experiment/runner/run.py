@@ -1,0 +1,315 @@
+"""A whole run: training episodes, then test episodes, with CSV rows, checkpoints and progress.
+
+Files in the run dir: ``episodes.csv`` (one row per episode, flushed as it ends), ``steps.csv`` (one row per
+iteration), ``diagnostics.jsonl`` (what the agent's ``end_episode`` reported, one JSON object per training
+episode), ``checkpoint.pt`` (after every episode). :func:`run_training` continues from the checkpoint when
+asked to resume; an interruption (Ctrl-C, :class:`~sim2real.robots.base.RobotUnavailable`) keeps every finished
+episode, drops the partial one and raises :class:`RunStopped`.
+
+One process per run dir: :func:`run_training` holds the run dir's lock (:mod:`sim2real.experiment.runner.rundir`)
+for its whole life, and a fresh start refuses a run dir that already holds a run. Resuming checks everything before it
+changes anything: a checkpoint that cannot be read or belongs to another run, CSV files shorter than the
+checkpoint recorded, or finished rows without a checkpoint stop with :class:`CannotResume` and leave every file
+as it was.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from sim2real.agents.base import Agent
+from sim2real.experiment.runner.checkpoint import (
+    CheckpointError,
+    RunPosition,
+    capture_rng,
+    load_checkpoint,
+    restore_rng,
+    save_checkpoint,
+)
+from sim2real.experiment.runner.csvlog import CsvTable, JsonLines, truncate_file
+from sim2real.experiment.runner.episode import EpisodeResult, run_episode
+from sim2real.experiment.runner.progress import Progress
+from sim2real.experiment.runner.rundir import finished_rows, hold_run_dir, recorded_run
+from sim2real.experiment.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
+from sim2real.robots.base import RobotUnavailable
+
+log = logging.getLogger("sim2real.train")
+
+EPISODES_CSV = "episodes.csv"
+STEPS_CSV = "steps.csv"
+DIAGNOSTICS_JSONL = "diagnostics.jsonl"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """What to run and how to label it.
+
+    Attributes:
+        run_dir: where the CSVs and the checkpoint go.
+        train_episodes: training episodes (explore and learn).
+        eval_episodes: test episodes of the greedy policy afterwards, each a one-episode test.
+        seed: the run's seed (seeds the env's first reset; the caller seeds the global generators).
+        labels: the ``algo``, ``case``, ``backend`` and ``seed`` columns.
+        optimal_reward: the oracle's optimum of the case, for the ``optimal_reward`` column.
+        progress: show progress per episode; ``log_every``: plain-line interval without a terminal.
+    """
+
+    run_dir: Path
+    train_episodes: int
+    eval_episodes: int
+    seed: int
+    labels: dict[str, Any]
+    optimal_reward: float
+    progress: bool = True
+    log_every: int = 10
+
+
+class RunStopped(RuntimeError):
+    """The run stopped before its end; finished episodes are saved.
+
+    Attributes:
+        reason: what stopped it (no resume hint).
+        exit_code: for the CLI (130 Ctrl-C, 3 robot unavailable).
+        episodes_kept: finished episodes on disk (0: nothing was recorded).
+    The message is the reason, what was kept and the resume command.
+    """
+
+    def __init__(self, message: str, exit_code: int, *, reason: str = "", episodes_kept: int = 0) -> None:
+        super().__init__(message)
+        self.exit_code = exit_code
+        self.reason = reason or message
+        self.episodes_kept = episodes_kept
+
+
+class CannotResume(RuntimeError):
+    """``resume`` cannot continue this run exactly; nothing in the run dir was changed. The message says why."""
+
+
+class RunExists(RuntimeError):
+    """A fresh start into a run dir that already holds a run (it would be overwritten); nothing was changed."""
+
+
+def _phases(spec: RunSpec) -> list[tuple[str, int]]:
+    return [("train", spec.train_episodes), ("test", spec.eval_episodes)]
+
+
+@dataclass
+class RunFiles:
+    """The open output files of a run."""
+
+    episodes: CsvTable
+    steps: CsvTable
+    diagnostics: JsonLines
+
+    def sizes(self) -> dict[str, int]:
+        """Current byte sizes, as :class:`RunPosition` fields."""
+        return {
+            "episodes_bytes": self.episodes.size_bytes(),
+            "steps_bytes": self.steps.size_bytes(),
+            "diagnostics_bytes": self.diagnostics.size_bytes(),
+        }
+
+    def close(self) -> None:
+        for file in (self.episodes, self.steps, self.diagnostics):
+            file.close()
+
+
+def _sizes(position: RunPosition) -> tuple[int, int, int]:
+    """Checkpointed sizes of episodes.csv, steps.csv and diagnostics.jsonl, bytes."""
+    return position.episodes_bytes, position.steps_bytes, position.diagnostics_bytes
+
+
+def _open_files(run_dir: Path, position: RunPosition | None) -> RunFiles:
+    """New files (``position`` None) or the existing ones cut back to ``position``'s sizes."""
+    sizes = (None, None, None) if position is None else _sizes(position)
+    return RunFiles(
+        CsvTable(run_dir / EPISODES_CSV, EPISODE_COLUMNS, resume_bytes=sizes[0]),
+        CsvTable(run_dir / STEPS_CSV, STEP_COLUMNS, resume_bytes=sizes[1]),
+        JsonLines(run_dir / DIAGNOSTICS_JSONL, resume_bytes=sizes[2]),
+    )
+
+
+def _truncate_files(run_dir: Path, position: RunPosition) -> None:
+    for name, size in zip((EPISODES_CSV, STEPS_CSV, DIAGNOSTICS_JSONL), _sizes(position), strict=True):
+        if (run_dir / name).exists():
+            truncate_file(run_dir / name, size)
+
+
+def _check_files(run_dir: Path, position: RunPosition) -> None:
+    """Every output file must hold at least what the checkpoint recorded (cutting back is fine, rows missing not)."""
+    for name, size in zip((EPISODES_CSV, STEPS_CSV, DIAGNOSTICS_JSONL), _sizes(position), strict=True):
+        path = run_dir / name
+        if not path.exists():
+            if name == DIAGNOSTICS_JSONL and size == 0:  # a checkpoint from before diagnostics.jsonl existed
+                continue
+            raise CannotResume(
+                f"{path} is missing, but the checkpoint recorded {size} bytes of it: its rows are lost, so the run "
+                "cannot continue exactly. Nothing was changed"
+            )
+        if path.stat().st_size < size:
+            raise CannotResume(
+                f"{path} has {path.stat().st_size} bytes, but the checkpoint recorded {size}: rows are missing, so "
+                "the run cannot continue exactly. Nothing was changed"
+            )
+
+
+def _restore(spec: RunSpec, env: gym.Env, agent: Agent, checkpoint: dict[str, Any]) -> None:
+    """Put the agent and the generators back where the checkpoint left them (nothing is written)."""
+    path = spec.run_dir / "checkpoint.pt"
+    labels = checkpoint.get("labels")
+    if labels is not None and {k: labels.get(k) for k in spec.labels} != dict(spec.labels):
+        raise CheckpointError(f"{path} belongs to another run ({labels}); this run is {dict(spec.labels)}")
+    try:
+        agent.load_state_dict(checkpoint["agent"])
+        restore_rng(env, checkpoint["rng"])
+    except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as err:
+        raise CheckpointError(
+            f"{path} does not fit this run's agent (algo {spec.labels.get('algo')}): {type(err).__name__}: {err}. "
+            "Was it written by another run?"
+        ) from err
+
+
+def _start(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> tuple[RunPosition, RunFiles]:
+    """Open the files and the position: fresh, or from the checkpoint (restoring agent and RNG states).
+
+    Raises:
+        CannotResume: resuming is not exact (see the module docstring); nothing was changed.
+    """
+    if not resume and (held := recorded_run(spec.run_dir)):
+        raise RunExists(
+            f"{spec.run_dir} already holds a run ({held}); continue it with resume={spec.run_dir}, or choose "
+            "another run dir. Nothing was changed"
+        )
+    try:
+        checkpoint = load_checkpoint(spec.run_dir) if resume else None
+        if checkpoint is not None:
+            _restore(spec, env, agent, checkpoint)
+    except CheckpointError as err:
+        raise CannotResume(f"{err}. Nothing was changed") from err
+    if checkpoint is None:
+        if resume and (rows := finished_rows(spec.run_dir / EPISODES_CSV)):
+            raise CannotResume(
+                f"{spec.run_dir / 'checkpoint.pt'} is missing, but {spec.run_dir / EPISODES_CSV} holds {rows} "
+                "finished episode(s): without the checkpoint the agent's state is lost and the run cannot continue "
+                "exactly (starting again would redo and overwrite them). Nothing was changed; start a new run"
+            )
+        if resume:
+            log.info("%s: no episode had finished and there is no checkpoint: starting from the first episode",
+                     spec.run_dir)  # fmt: skip
+        files = _open_files(spec.run_dir, None)
+        position = RunPosition(**files.sizes())
+        _skip_finished_phases(position, spec)  # a test-only run (zero-shot transfer) starts in the test phase
+        return position, files
+    position: RunPosition = checkpoint["position"]
+    _check_files(spec.run_dir, position)
+    (spec.run_dir / DIAGNOSTICS_JSONL).touch()  # a checkpoint from before diagnostics.jsonl existed: create it
+    return position, _open_files(spec.run_dir, position)
+
+
+def _episode_row(spec: RunSpec, phase: str, episode: int, result: EpisodeResult, wall_s: float) -> dict[str, Any]:
+    return {
+        "episode": episode,
+        "phase": phase,
+        "reward": result.reward,
+        "optimal_reward": spec.optimal_reward,
+        "n_iterations": result.n_iterations,
+        "failed_moves": result.failed_moves,
+        "compute_s": result.compute_s,
+        "exec_s": result.exec_s,
+        "reset_s": result.reset_s,
+        "wall_s": wall_s,
+        **spec.labels,
+    }
+
+
+def _advance(position: RunPosition, spec: RunSpec) -> None:
+    """Move ``position`` past the finished episode (to the next phase, or ``done``)."""
+    position.episode += 1
+    _skip_finished_phases(position, spec)
+
+
+def _skip_finished_phases(position: RunPosition, spec: RunSpec) -> None:
+    """Move ``position`` on to the next phase (or ``done``) while its phase has no episodes left."""
+    lengths = dict(_phases(spec))
+    while position.phase != "done" and position.episode >= lengths[position.phase]:
+        position.phase = "test" if position.phase == "train" else "done"
+        position.episode = 0
+
+
+def _stop(spec: RunSpec, files: RunFiles, start: RunPosition, reason: str, code: int) -> RunStopped:
+    """Close the files, cut them back to the last checkpoint (or to ``start``: dropping the partial episode) and
+    build the error. The checkpoint on disk is the truth: it may be newer than the loop's last in-memory state."""
+    files.close()
+    try:
+        checkpoint = load_checkpoint(spec.run_dir)
+    except CheckpointError:  # cannot happen for a checkpoint this process wrote; keep what the loop started from
+        checkpoint = None
+    position = checkpoint["position"] if checkpoint else start
+    _truncate_files(spec.run_dir, position)
+    kept = _episodes_done(spec, position)
+    what = f"the {kept} finished episode(s) are kept" if kept else "no episode had finished"
+    message = f"{reason}; {what}. Continue with: sim2real-train resume={spec.run_dir}"
+    return RunStopped(message, code, reason=reason, episodes_kept=kept)
+
+
+def _episodes_done(spec: RunSpec, position: RunPosition) -> int:
+    """Episodes finished before ``position`` (training and test)."""
+    if position.phase == "done":
+        return spec.train_episodes + spec.eval_episodes
+    return position.episode + (spec.train_episodes if position.phase == "test" else 0)
+
+
+def run_training(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool = False) -> RunPosition:
+    """Run (or continue) the whole run; returns the final position (phase ``done``).
+
+    Raises:
+        RunDirInUse: another process holds the run dir (nothing was touched).
+        RunExists: a fresh start (``resume`` False) into a run dir that holds a run (nothing was changed).
+        CannotResume: ``resume`` cannot continue exactly (nothing was changed).
+        RunStopped: on Ctrl-C (exit code 130) or when the robot becomes unavailable (exit code 3).
+    """
+    with hold_run_dir(spec.run_dir):
+        return _run_locked(spec, env, agent, resume)
+
+
+def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> RunPosition:
+    position, files = _start(spec, env, agent, resume)
+    if resume:
+        log.info("continuing the run in %s at %s episode %d", spec.run_dir, position.phase, position.episode)
+    start = dataclasses.replace(position)
+    total = spec.train_episodes + spec.eval_episodes
+    progress = Progress(total, _episodes_done(spec, position), spec.progress, spec.log_every)
+    try:
+        while position.phase != "done":
+            phase, episode = position.phase, position.episode
+            first = (phase, episode) == ("train" if spec.train_episodes else "test", 0)
+            seed = spec.seed if first else None  # the run's first episode seeds the environment
+
+            def on_step(row: dict[str, Any], phase: str = phase, episode: int = episode) -> None:
+                files.steps.write({"episode": episode, "phase": phase, **row})
+
+            result = run_episode(env, agent, learn=phase == "train", seed=seed, on_step=on_step)
+            position.compute_s += result.compute_s
+            position.exec_s += result.exec_s
+            position.wall_s += result.compute_s + result.exec_s
+            files.episodes.write(_episode_row(spec, phase, episode, result, position.wall_s))
+            if phase == "train":
+                files.diagnostics.write({"phase": phase, "episode": episode, **result.diagnostics})
+            position = dataclasses.replace(position, **files.sizes())
+            _advance(position, spec)
+            save_checkpoint(spec.run_dir, position, agent.state_dict(), capture_rng(env), spec.labels)
+            progress.update(phase, episode, result.reward, position.compute_s, position.exec_s)
+    except KeyboardInterrupt:
+        raise _stop(spec, files, start, "interrupted (Ctrl-C)", 130) from None
+    except RobotUnavailable as err:
+        raise _stop(spec, files, start, f"the robot is unavailable: {err}", 3) from err
+    finally:
+        progress.close()
+    files.close()
+    return position
