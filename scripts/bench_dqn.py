@@ -23,8 +23,8 @@ import torch
 from sim2real.agents.dqn import make_agent
 from sim2real.agents.dqn_params import DQNParams
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.experiment.runner.checkpoint import seed_everything
 from sim2real.experiment.runner.episode import run_episode
+from sim2real.experiment.runner.seeding import seed_everything
 
 TARGET_S = 0.1
 

@@ -11,8 +11,8 @@ import torch
 
 from sim2real.agents.registry import ALGORITHMS, agent_factory, params_class
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.experiment.runner.checkpoint import capture_rng, restore_rng, seed_everything
 from sim2real.experiment.runner.episode import run_episode
+from sim2real.experiment.runner.seeding import capture_rng, restore_rng, seed_everything
 
 #: the smallest settings that still exercise every part of an algorithm's learning in two or three episodes
 TINY = {

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from sim2real.experiment.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
+from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS
 
 #: overrides that keep each algorithm's smoke run short (only keys its params class has are applied)
 FAST = {

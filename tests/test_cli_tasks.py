@@ -9,8 +9,8 @@ from omegaconf import OmegaConf
 from sim2real.apps.train import build_env, build_run, validate
 from sim2real.envs.gym_task import DiscretisedActions, TaskParams
 from sim2real.experiment.config.schema import packaged_options, register_configs
+from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS
 from sim2real.experiment.runner.run import RunStopped, run_training
-from sim2real.experiment.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
 
 register_configs()
 TIMED = ["compute_s", "wall_s"]

@@ -11,8 +11,8 @@ from tianshou.algorithm import DQN
 from sim2real.agents.dqn import DQNAgent, make_agent, warm_up
 from sim2real.agents.dqn_params import DQNParams
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.experiment.runner.checkpoint import seed_everything
 from sim2real.experiment.runner.episode import run_episode
+from sim2real.experiment.runner.seeding import seed_everything
 
 SMALL = DQNParams(hidden_sizes=[16, 16], buffer_size=200, batch_size=8)
 

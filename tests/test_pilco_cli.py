@@ -5,7 +5,7 @@ import subprocess
 
 import pandas as pd
 import pytest
-from conftest import start_train, wait_for_rows
+from support.cli import start_train, wait_for_rows
 
 #: small networks and few iterations: the smoke runs check wiring, not learning
 FAST = [

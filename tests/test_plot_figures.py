@@ -10,8 +10,9 @@ import pytest
 
 os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
 
+from support.fake_runs import FakeRunSpec, write_fake_run
+
 from sim2real.analysis import curves
-from sim2real.analysis.fake_runs import FakeRunSpec, write_fake_run
 from sim2real.analysis.groups import group_runs
 from sim2real.analysis.options import PlotOptions
 from sim2real.analysis.report import plot_directory

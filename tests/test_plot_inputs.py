@@ -6,42 +6,14 @@ import os
 from pathlib import Path
 
 import pytest
-import yaml
 
 os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
 
+from support.run_dirs import HEADER, episode_line, write_run
+
 from sim2real.analysis.groups import group_runs, primary_groups
 from sim2real.analysis.runs import discover_runs, load_run
-from sim2real.experiment.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
-
-HEADER = ",".join(EPISODE_COLUMNS)
-
-
-def episode_line(episode: int, reward: float, phase: str = "train", algo: str = "dqn", seed: int = 0) -> str:
-    return f"{episode},{phase},{reward},8.0,10,0,1.0,30.0,0.0,{31.0 * (episode + 1)},{algo},1v1,sim,{seed}"
-
-
-def write_run(
-    run_dir: Path,
-    lines: list[str] | None = None,
-    *,
-    algo: str = "dqn",
-    seed: int = 0,
-    overrides: list[str] | None = None,
-    config_extra: dict | None = None,
-    text: str | None = None,
-) -> Path:
-    """A minimal run dir: config with names and seed, overrides, and episodes.csv from ``lines`` or ``text``."""
-    (run_dir / ".hydra").mkdir(parents=True, exist_ok=True)
-    config = {"algo": {"name": algo, "lr": 0.001}, "case": {"name": "1v1"}, "backend": {"name": "sim"}, "seed": seed}
-    for section, values in (config_extra or {}).items():
-        config[section].update(values)
-    (run_dir / ".hydra" / "config.yaml").write_text(yaml.safe_dump(config))
-    (run_dir / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(overrides or [f"algo={algo}", f"seed={seed}"]))
-    if text is None:
-        text = "\n".join([HEADER, *(lines or [episode_line(0, 1.0), episode_line(1, 2.0)])]) + "\n"
-    (run_dir / "episodes.csv").write_text(text)
-    return run_dir
+from sim2real.experiment.runformat.columns import STEP_COLUMNS
 
 
 def test_finds_runs_recursively_and_reads_identity(tmp_path: Path) -> None:

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from test_plot_inputs import write_run
+from support.run_dirs import write_run
 
 from sim2real.analysis.groups import group_runs
 from sim2real.analysis.measures import reaching

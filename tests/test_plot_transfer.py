@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from support.fake_runs import FakeRunSpec, write_fake_run
 
-from sim2real.analysis.fake_runs import FakeRunSpec, write_fake_run
 from sim2real.analysis.groups import group_runs
 from sim2real.analysis.options import PlotOptions
 from sim2real.analysis.report import plot_directory

@@ -13,7 +13,7 @@ import pytest
 
 from sim2real.apps.emulator.faults import EmulatorFaults
 from sim2real.apps.emulator.server import RobotEmulator
-from sim2real.experiment.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
+from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS
 from sim2real.robots.sim import SimParams
 from sim2real.world.build import make_world, world_params
 

@@ -13,9 +13,10 @@ import pandas as pd
 import pytest
 import torch
 import yaml
-from conftest import start_train, subprocess_env, wait_for_rows
+from support.cli import start_train, subprocess_env, wait_for_rows
 
-from sim2real.experiment.runner.rundir import LOCK_NAME, RunDirInUse, hold_run_dir
+from sim2real.experiment.runformat.layout import LOCK as LOCK_NAME
+from sim2real.experiment.runner.rundir import RunDirInUse, hold_run_dir
 
 DQN = ["algo=dqn", "algo.hidden_sizes=[16,16]", "seed=4", "eval.episodes=2", "output.progress=false"]
 

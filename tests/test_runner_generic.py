@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from sim2real.agents.random_agent import RandomAgent
-from sim2real.experiment.runner.episode import action_cell, env_action, run_episode, step_row
+from sim2real.experiment.runformat.columns import action_cell, step_row
+from sim2real.experiment.runner.episode import env_action, run_episode
 
 
 def test_action_cell_writes_indices_numbers_and_lists():

@@ -4,7 +4,7 @@ import signal
 import subprocess
 
 import pandas as pd
-from conftest import start_train, wait_for_rows
+from support.cli import start_train, wait_for_rows
 
 TIMED = ["compute_s", "wall_s"]  # measured clocks: the only columns that differ between two runs
 ARGS = ["algo=dqn", "algo.hidden_sizes=[32,32]", "backend=twin", "seed=7", "train.episodes=12", "eval.episodes=3"]

@@ -2,7 +2,7 @@
 
 A run directory holds ``episodes.csv``, ``steps.csv`` (optional for plotting) and ``.hydra/config.yaml`` plus
 ``.hydra/overrides.yaml``. Anything that does not look like a finished or running run (no config, no CSV rows,
-a header that is not the schema of :mod:`sim2real.experiment.runner.schema`) is skipped with a warning naming
+a header that is not the schema of :mod:`sim2real.experiment.runformat.columns`) is skipped with a warning naming
 the file; a run that is still going (its last CSV line half-written) is read up to its last complete line. Rows
 that cannot be right are dropped with a warning: duplicated episode indices (two processes wrote the run; the first
 row of each is kept) and arena rewards outside 0..n_iterations. A folder that cannot be read is named in a warning.
@@ -10,8 +10,6 @@ row of each is kept) and arena rewards outside 0..n_iterations. A folder that ca
 
 from __future__ import annotations
 
-import csv
-import io
 import os
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -22,13 +20,14 @@ import pandas as pd
 import yaml
 
 from sim2real.envs.gym_task import run_labels
-from sim2real.experiment.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
+from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS
+from sim2real.experiment.runformat.layout import CONFIG_YAML, EPISODES_CSV, HYDRA_DIR, OVERRIDES_YAML, STEPS_CSV
+from sim2real.experiment.runformat.tables import TableError, read_table
 
 #: Columns that must hold numbers in every kept row (rows where they do not are dropped with a warning);
 #: ``optimal_reward`` may be empty (a Gymnasium task whose optimum is unknown).
 EPISODE_NUMERIC = ("episode", "reward", "n_iterations", "compute_s", "exec_s")
 STEP_NUMERIC = ("episode", "t")
-_TEXT_COLUMNS = ("phase", "algo", "case", "backend", "outcome")
 #: Columns that identify a row: a second row with the same values is a duplicate.
 EPISODE_KEY = ("phase", "episode")
 STEP_KEY = ("phase", "episode", "t")
@@ -82,49 +81,11 @@ class Run:
 
 
 def read_csv_table(path: Path, columns: tuple[str, ...], numeric: tuple[str, ...], warn: list[str]) -> pd.DataFrame:
-    """Read one of the run CSVs, checked against its schema.
-
-    A last line without a newline (the run is still writing it) is dropped; rows whose ``numeric`` columns do not
-    parse are dropped. Both add a note to ``warn``.
-
-    Raises:
-        RunSkipped: the file is unreadable, empty, or its header is not exactly ``columns`` (in any order).
-    """
+    """:func:`sim2real.experiment.runformat.tables.read_table`, with an unreadable file as :class:`RunSkipped`."""
     try:
-        text = path.read_text(encoding="utf-8", errors="replace")
-    except OSError as err:
-        raise RunSkipped(f"{path}: cannot be read ({err.strerror})") from err
-    if text and not text.endswith("\n"):
-        text = text[: text.rfind("\n") + 1]
-        warn.append(f"{path}: dropped a half-written last line (the run may still be going)")
-    if not text.strip():
-        raise RunSkipped(f"{path}: empty file")
-    rows = list(csv.reader(io.StringIO(text)))
-    header = [name.strip() for name in rows[0]]
-    missing = [c for c in columns if c not in header]
-    unknown = [c for c in header if c not in columns]
-    if missing or unknown:
-        raise RunSkipped(f"{path}: columns do not match the schema (missing {missing}, unknown {unknown})")
-    body = [row for row in rows[1:] if row]
-    if ragged := [i + 2 for i, row in enumerate(body) if len(row) != len(header)]:
-        raise RunSkipped(f"{path}: not a readable CSV (line {ragged[0]} has a different number of fields)")
-    table = pd.DataFrame(body, columns=header)
-    return _coerce_numbers(table, path, columns, numeric, warn)
-
-
-def _coerce_numbers(
-    table: pd.DataFrame, path: Path, columns: tuple[str, ...], numeric: tuple[str, ...], warn: list[str]
-) -> pd.DataFrame:
-    for name in columns:
-        if name not in _TEXT_COLUMNS:
-            table[name] = pd.to_numeric(table[name], errors="coerce")
-    bad = table[list(numeric)].isna().any(axis=1)
-    if bad.any():
-        warn.append(f"{path}: dropped {int(bad.sum())} row(s) with missing or non-numeric values")
-        table = table[~bad].reset_index(drop=True)
-    if "phase" in table:
-        table["phase"] = table["phase"].fillna("").str.strip()
-    return table
+        return read_table(path, columns, numeric, warn)
+    except TableError as err:
+        raise RunSkipped(str(err)) from err
 
 
 def _read_yaml(path: Path) -> Any:
@@ -155,12 +116,12 @@ def load_run(path: Path, warn: list[str]) -> Run:
     Raises:
         RunSkipped: the directory is not a usable run (the message names the file).
     """
-    config = _read_yaml(path / ".hydra" / "config.yaml")
+    config = _read_yaml(path / CONFIG_YAML)
     if not isinstance(config, dict):
-        raise RunSkipped(f"{path / '.hydra' / 'config.yaml'}: not a mapping")
-    overrides_file = path / ".hydra" / "overrides.yaml"
+        raise RunSkipped(f"{path / CONFIG_YAML}: not a mapping")
+    overrides_file = path / OVERRIDES_YAML
     overrides = _read_yaml(overrides_file) if overrides_file.exists() else []
-    episodes_file = path / "episodes.csv"
+    episodes_file = path / EPISODES_CSV
     if not episodes_file.exists():
         raise RunSkipped(f"{episodes_file}: missing (the run has not finished an episode)")
     episodes = read_csv_table(episodes_file, EPISODE_COLUMNS, EPISODE_NUMERIC, warn)
@@ -186,7 +147,7 @@ def load_run(path: Path, warn: list[str]) -> Run:
         config=config,
         overrides=tuple(str(o) for o in (overrides or [])),
         episodes=episodes,
-        steps=_load_steps(path / "steps.csv", warn),
+        steps=_load_steps(path / STEPS_CSV, warn),
     )
 
 
@@ -252,7 +213,7 @@ def candidate_dirs(root: Path, skip: Iterable[Path] = (), warn: list[str] | None
         if any(here.resolve().is_relative_to(s) for s in skipped):
             subfolders.clear()
             continue
-        if "episodes.csv" in names or (".hydra" in subfolders and (here / ".hydra").is_dir()):
+        if EPISODES_CSV in names or (HYDRA_DIR in subfolders and (here / HYDRA_DIR).is_dir()):
             found.add(here)
     return sorted(found)
 

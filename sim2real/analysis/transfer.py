@@ -43,7 +43,7 @@ from sim2real.analysis.options import FigureSkipped, PlotOptions
 from sim2real.analysis.runs import Run, RunSkipped, load_run
 from sim2real.analysis.stats import first_reaching
 from sim2real.analysis.style import algo_colour, algo_name, save_figure
-from sim2real.experiment.runner.schema import FIELD_RECORD, TRANSFER_RECORD
+from sim2real.experiment.runformat.layout import FIELD_RECORD, TRANSFER_RECORD
 
 MODES = ("none", "finetune", "zero_shot")
 MODE_NAMES = {"none": "real only", "finetune": "fine-tune (sim, then target)", "zero_shot": "zero-shot (sim policy)"}

@@ -28,6 +28,7 @@ from omegaconf import DictConfig, OmegaConf
 from sim2real.apps.train import CONFIG_ERROR_EXIT, ROBOT_UNAVAILABLE_EXIT, RunSetupError, run
 from sim2real.apps.train import _discard_run_dir as discard_setup_files
 from sim2real.experiment.config.schema import TrainConfig, TransferSection, register_configs
+from sim2real.experiment.runformat.layout import RunDir
 from sim2real.experiment.runner.rundir import RunDirInUse, recorded_run
 from sim2real.experiment.runner.transfer import run_config
 from sim2real.robots.base import RobotUnavailable
@@ -93,10 +94,10 @@ def _hydra_main(cfg: DictConfig) -> None:
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
         merged = evaluation_config(cfg)
-        hydra_dir = run_dir / ".hydra"
-        if (hydra_dir / "config.yaml").is_file():
-            os.replace(hydra_dir / "config.yaml", hydra_dir / "eval.yaml")
-        OmegaConf.save(merged, hydra_dir / "config.yaml", resolve=True)
+        config_yaml = RunDir(run_dir).config_yaml
+        if config_yaml.is_file():  # Hydra's composed eval config, kept beside the run's config
+            os.replace(config_yaml, config_yaml.with_name("eval.yaml"))
+        OmegaConf.save(merged, config_yaml, resolve=True)
         code = run(merged, run_dir, resume=False)
     except (RunDirInUse, RunExists, CannotResume) as err:  # another run's dir: touch nothing
         _fail(str(err), "refused")

@@ -17,7 +17,8 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from sim2real.experiment.runner.rundir import RECORD_NAMES, RunDirInUse, hold_run_dir, recorded_run
+from sim2real.experiment.runformat.layout import RECORD_FILES
+from sim2real.experiment.runner.rundir import RunDirInUse, hold_run_dir, recorded_run
 
 REFUSED_JOBS = ".refused_jobs"
 REFUSED_EXIT = 2
@@ -63,7 +64,7 @@ class RunDirGuard(Callback):
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(str(OmegaConf.select(config, "hydra.sweep.dir")))
-        held = sorted({p for name in RECORD_NAMES for p in sweep_dir.glob(f"*/{name}")}) if sweep_dir.is_dir() else []
+        held = sorted({p for name in RECORD_FILES for p in sweep_dir.glob(f"*/{name}")}) if sweep_dir.is_dir() else []
         if held:
             _refuse(
                 f"hydra.sweep.dir = {sweep_dir} already holds runs ({held[0]}{', ...' if len(held) > 1 else ''}): "

@@ -44,8 +44,8 @@ from sim2real.experiment.config.schema import (
     TransferSection,
     register_configs,
 )
-from sim2real.experiment.runner.rundir import LOCK_NAME, RunDirInUse, hold_run_dir, recorded_run
-from sim2real.experiment.runner.schema import FIELD_RECORD, TRANSFER_RECORD
+from sim2real.experiment.runformat.layout import FIELD_RECORD, SETUP_FILES, TRANSFER_RECORD, RunDir
+from sim2real.experiment.runner.rundir import RunDirInUse, hold_run_dir, recorded_run
 from sim2real.robots.base import RobotUnavailable
 from sim2real.world.arena import ArenaError
 
@@ -57,11 +57,6 @@ CONFIG_ERROR_EXIT = 2
 ROBOT_UNAVAILABLE_EXIT = 3  # the runner's RunStopped uses the same code when the robot goes away mid-run
 #: seeds go to numpy's legacy generator and tianshou's replay buffer, which take 32-bit seeds
 MAX_SEED = 2**32 - 1
-#: what a fresh run that recorded nothing may leave in its run dir (removed again; nothing else is touched)
-_SETUP_FILES = (
-    ".hydra/config.yaml", ".hydra/hydra.yaml", ".hydra/overrides.yaml", "train.log",
-    "episodes.csv", "steps.csv", "diagnostics.jsonl", ".checkpoint.pt.tmp", LOCK_NAME, FIELD_RECORD, TRANSFER_RECORD,
-)  # fmt: skip
 
 
 class RunSetupError(ValueError):
@@ -162,8 +157,8 @@ def build_run(cfg: DictConfig, run_dir: Path):
     env = build_env(cfg, task)
     import torch  # heavy imports only once the config is known to be good
 
-    from sim2real.experiment.runner.checkpoint import seed_everything
     from sim2real.experiment.runner.run import RunSpec
+    from sim2real.experiment.runner.seeding import seed_everything
 
     torch.set_num_threads(int(cfg.torch_threads))
     seed = int(cfg.seed)
@@ -278,7 +273,7 @@ def run(cfg: DictConfig, run_dir: Path, resume: bool) -> int:
             return err.exit_code
         finally:
             env.close()
-    log.info("finished: %s", _summary(run_dir / "episodes.csv"))
+    log.info("finished: %s", _summary(RunDir(run_dir).episodes_csv))
     return 0
 
 
@@ -299,9 +294,9 @@ def _discard_run_dir(run_dir: Path) -> None:
     first episode finished). Only the files such a run writes are removed, and only while it recorded nothing."""
     if recorded_run(run_dir):
         return
-    for name in _SETUP_FILES:
+    for name in SETUP_FILES:
         (run_dir / name).unlink(missing_ok=True)
-    for folder in (run_dir / ".hydra", run_dir):
+    for folder in (RunDir(run_dir).config_yaml.parent, run_dir):
         with contextlib.suppress(OSError):  # something else is in it: leave it
             folder.rmdir()
 
@@ -326,7 +321,7 @@ def _absolute_map_path(cfg: DictConfig, run_dir: Path) -> None:
     absolute = os.path.abspath(os.path.expanduser(map_yaml))
     with open_dict(cfg):
         cfg.arena.map_yaml = absolute
-    saved = run_dir / ".hydra" / "config.yaml"
+    saved = RunDir(run_dir).config_yaml
     if saved.is_file():
         stored = OmegaConf.load(saved)
         OmegaConf.update(stored, "arena.map_yaml", absolute, force_add=True)
@@ -390,7 +385,7 @@ def resume_run(run_dir: Path, overrides: Sequence[str]) -> int:
     """Continue the run in ``run_dir`` with its own saved config (``.hydra/config.yaml``)."""
     from sim2real.experiment.runner.run import CannotResume
 
-    config_file = run_dir / ".hydra" / "config.yaml"
+    config_file = RunDir(run_dir).config_yaml
     if not config_file.is_file():
         _fail(f"resume={run_dir}: {config_file} does not exist (is it a sim2real-train run dir?)")
     extra = [o for o in overrides if not o.startswith("resume=")]
@@ -403,7 +398,10 @@ def resume_run(run_dir: Path, overrides: Sequence[str]) -> int:
                 level=logging.INFO,
                 format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s",
                 # delay: train.log is opened at the first record, so a refused resume leaves it as it was
-                handlers=[logging.StreamHandler(sys.stdout), logging.FileHandler(run_dir / "train.log", delay=True)],
+                handlers=[
+                    logging.StreamHandler(sys.stdout),
+                    logging.FileHandler(RunDir(run_dir).train_log, delay=True),
+                ],
             )
             return run(cfg, run_dir, resume=True)
     except (RunDirInUse, CannotResume) as err:

@@ -1,7 +1,7 @@
 """The one episode loop, clock, CSV writer and checkpointer that every algorithm and backend goes through.
 
 ``sim2real.apps.train`` builds the objects from the config; :func:`run_training` runs them. Names are imported
-lazily, so ``sim2real.experiment.runner.schema`` stays a light import (the plotter reads only the columns).
+lazily, so importing a light submodule does not import torch.
 """
 
 from importlib import import_module

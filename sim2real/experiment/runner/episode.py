@@ -14,10 +14,8 @@ Clocks (seconds):
 
 from __future__ import annotations
 
-import json
-import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,6 +23,7 @@ import gymnasium as gym
 import numpy as np
 
 from sim2real.agents.base import Agent
+from sim2real.experiment.runformat.columns import step_row
 
 
 @dataclass
@@ -38,37 +37,6 @@ class EpisodeResult:
     exec_s: float = 0.0
     reset_s: float = 0.0
     diagnostics: dict[str, float] = field(default_factory=dict)
-
-
-def step_row(t: int, action: int | np.ndarray, reward: float, info: Mapping[str, Any]) -> dict[str, Any]:
-    """The steps.csv fields of one iteration (episode and phase are added by the caller).
-
-    The arena's fields (estimated and true position, detected and visible enemies, reached) come from ``info``,
-    which :class:`~sim2real.envs.arena_env.ArenaEnv` fills; an env without them (a Gymnasium task) leaves those
-    cells empty. A box action is written as its number (1-D) or as a JSON list.
-    """
-    return {
-        "t": t,
-        "action": action_cell(action),
-        "est_x": float(info.get("est_x", math.nan)),
-        "est_y": float(info.get("est_y", math.nan)),
-        "true_x": float(info.get("true_x", math.nan)),
-        "true_y": float(info.get("true_y", math.nan)),
-        "detected": int(info["detected"]) if "detected" in info else None,
-        "true_visible": int(info.get("true_visible", -1)),
-        "reward": float(reward),
-        "reached": bool(info.get("reached", True)),
-        "outcome": str(info.get("outcome", "")),
-        "exec_s": float(info.get("exec_s", 0.0)),
-    }
-
-
-def action_cell(action: int | np.ndarray) -> int | float | str:
-    """A discrete action as its index; a box action as a float (one dimension) or a JSON list of floats."""
-    if isinstance(action, int | np.integer):
-        return int(action)
-    values = np.asarray(action, dtype=float).ravel()
-    return float(values[0]) if values.size == 1 else json.dumps([round(float(v), 6) for v in values])
 
 
 def env_action(env: gym.Env, action: Any) -> int | np.ndarray:

@@ -24,26 +24,17 @@ from typing import Any
 import gymnasium as gym
 
 from sim2real.agents.base import Agent
-from sim2real.experiment.runner.checkpoint import (
-    CheckpointError,
-    RunPosition,
-    capture_rng,
-    load_checkpoint,
-    restore_rng,
-    save_checkpoint,
-)
-from sim2real.experiment.runner.csvlog import CsvTable, JsonLines, truncate_file
-from sim2real.experiment.runner.episode import EpisodeResult, run_episode
+from sim2real.experiment.runformat.checkpoint import CheckpointError, RunPosition, load_checkpoint, save_checkpoint
+from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS, episode_row
+from sim2real.experiment.runformat.layout import APPENDED_LOGS, DIAGNOSTICS_JSONL, RunDir
+from sim2real.experiment.runformat.tables import CsvTable, JsonLines, finished_rows, truncate_file
+from sim2real.experiment.runner.episode import run_episode
 from sim2real.experiment.runner.progress import Progress
-from sim2real.experiment.runner.rundir import finished_rows, hold_run_dir, recorded_run
-from sim2real.experiment.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
+from sim2real.experiment.runner.rundir import hold_run_dir, recorded_run
+from sim2real.experiment.runner.seeding import capture_rng, restore_rng
 from sim2real.robots.base import RobotUnavailable
 
 log = logging.getLogger("sim2real.train")
-
-EPISODES_CSV = "episodes.csv"
-STEPS_CSV = "steps.csv"
-DIAGNOSTICS_JSONL = "diagnostics.jsonl"
 
 
 @dataclass(frozen=True)
@@ -128,22 +119,23 @@ def _sizes(position: RunPosition) -> tuple[int, int, int]:
 def _open_files(run_dir: Path, position: RunPosition | None) -> RunFiles:
     """New files (``position`` None) or the existing ones cut back to ``position``'s sizes."""
     sizes = (None, None, None) if position is None else _sizes(position)
+    paths = RunDir(run_dir)
     return RunFiles(
-        CsvTable(run_dir / EPISODES_CSV, EPISODE_COLUMNS, resume_bytes=sizes[0]),
-        CsvTable(run_dir / STEPS_CSV, STEP_COLUMNS, resume_bytes=sizes[1]),
-        JsonLines(run_dir / DIAGNOSTICS_JSONL, resume_bytes=sizes[2]),
+        CsvTable(paths.episodes_csv, EPISODE_COLUMNS, resume_bytes=sizes[0]),
+        CsvTable(paths.steps_csv, STEP_COLUMNS, resume_bytes=sizes[1]),
+        JsonLines(paths.diagnostics_jsonl, resume_bytes=sizes[2]),
     )
 
 
 def _truncate_files(run_dir: Path, position: RunPosition) -> None:
-    for name, size in zip((EPISODES_CSV, STEPS_CSV, DIAGNOSTICS_JSONL), _sizes(position), strict=True):
+    for name, size in zip(APPENDED_LOGS, _sizes(position), strict=True):
         if (run_dir / name).exists():
             truncate_file(run_dir / name, size)
 
 
 def _check_files(run_dir: Path, position: RunPosition) -> None:
     """Every output file must hold at least what the checkpoint recorded (cutting back is fine, rows missing not)."""
-    for name, size in zip((EPISODES_CSV, STEPS_CSV, DIAGNOSTICS_JSONL), _sizes(position), strict=True):
+    for name, size in zip(APPENDED_LOGS, _sizes(position), strict=True):
         path = run_dir / name
         if not path.exists():
             if name == DIAGNOSTICS_JSONL and size == 0:  # a checkpoint from before diagnostics.jsonl existed
@@ -161,7 +153,7 @@ def _check_files(run_dir: Path, position: RunPosition) -> None:
 
 def _restore(spec: RunSpec, env: gym.Env, agent: Agent, checkpoint: dict[str, Any]) -> None:
     """Put the agent and the generators back where the checkpoint left them (nothing is written)."""
-    path = spec.run_dir / "checkpoint.pt"
+    path = RunDir(spec.run_dir).checkpoint
     labels = checkpoint.get("labels")
     if labels is not None and {k: labels.get(k) for k in spec.labels} != dict(spec.labels):
         raise CheckpointError(f"{path} belongs to another run ({labels}); this run is {dict(spec.labels)}")
@@ -193,9 +185,10 @@ def _start(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> tuple[Run
     except CheckpointError as err:
         raise CannotResume(f"{err}. Nothing was changed") from err
     if checkpoint is None:
-        if resume and (rows := finished_rows(spec.run_dir / EPISODES_CSV)):
+        paths = RunDir(spec.run_dir)
+        if resume and (rows := finished_rows(paths.episodes_csv)):
             raise CannotResume(
-                f"{spec.run_dir / 'checkpoint.pt'} is missing, but {spec.run_dir / EPISODES_CSV} holds {rows} "
+                f"{paths.checkpoint} is missing, but {paths.episodes_csv} holds {rows} "
                 "finished episode(s): without the checkpoint the agent's state is lost and the run cannot continue "
                 "exactly (starting again would redo and overwrite them). Nothing was changed; start a new run"
             )
@@ -208,24 +201,8 @@ def _start(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> tuple[Run
         return position, files
     position: RunPosition = checkpoint["position"]
     _check_files(spec.run_dir, position)
-    (spec.run_dir / DIAGNOSTICS_JSONL).touch()  # a checkpoint from before diagnostics.jsonl existed: create it
+    RunDir(spec.run_dir).diagnostics_jsonl.touch()  # a checkpoint from before diagnostics.jsonl existed: create it
     return position, _open_files(spec.run_dir, position)
-
-
-def _episode_row(spec: RunSpec, phase: str, episode: int, result: EpisodeResult, wall_s: float) -> dict[str, Any]:
-    return {
-        "episode": episode,
-        "phase": phase,
-        "reward": result.reward,
-        "optimal_reward": spec.optimal_reward,
-        "n_iterations": result.n_iterations,
-        "failed_moves": result.failed_moves,
-        "compute_s": result.compute_s,
-        "exec_s": result.exec_s,
-        "reset_s": result.reset_s,
-        "wall_s": wall_s,
-        **spec.labels,
-    }
 
 
 def _advance(position: RunPosition, spec: RunSpec) -> None:
@@ -298,7 +275,21 @@ def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> RunP
             position.compute_s += result.compute_s
             position.exec_s += result.exec_s
             position.wall_s += result.compute_s + result.exec_s
-            files.episodes.write(_episode_row(spec, phase, episode, result, position.wall_s))
+            files.episodes.write(
+                episode_row(
+                    episode=episode,
+                    phase=phase,
+                    reward=result.reward,
+                    optimal_reward=spec.optimal_reward,
+                    n_iterations=result.n_iterations,
+                    failed_moves=result.failed_moves,
+                    compute_s=result.compute_s,
+                    exec_s=result.exec_s,
+                    reset_s=result.reset_s,
+                    wall_s=position.wall_s,
+                    labels=spec.labels,
+                )
+            )
             if phase == "train":
                 files.diagnostics.write({"phase": phase, "episode": episode, **result.diagnostics})
             position = dataclasses.replace(position, **files.sizes())

@@ -19,9 +19,8 @@ from pathlib import Path
 
 from filelock import FileLock, Timeout
 
-LOCK_NAME = ".run.lock"
-#: Files whose presence means the run dir holds a run (finished rows or a checkpoint).
-RECORD_NAMES = ("episodes.csv", "checkpoint.pt")
+from sim2real.experiment.runformat.layout import RunDir
+from sim2real.experiment.runformat.tables import finished_rows
 
 
 class RunDirInUse(RuntimeError):
@@ -45,7 +44,7 @@ def hold_run_dir(run_dir: Path) -> Iterator[None]:
         RunDirInUse: another live process holds it; nothing in the run dir was touched.
     """
     # one FileLock per absolute path: flock locks an open file, so a second handle in this process would conflict
-    lock_path = Path(os.path.abspath(run_dir)) / LOCK_NAME
+    lock_path = RunDir(Path(os.path.abspath(run_dir))).lock
     lock = FileLock(lock_path, timeout=0, is_singleton=True)
     try:
         lock.acquire()
@@ -67,17 +66,9 @@ def hold_run_dir(run_dir: Path) -> Iterator[None]:
 def recorded_run(run_dir: Path) -> str:
     """What ``run_dir`` already holds of a run ("" for nothing): finished episode rows or a checkpoint."""
     run_dir = Path(run_dir)
-    episodes, checkpoint = (run_dir / name for name in RECORD_NAMES)
+    episodes, checkpoint = RunDir(run_dir).episodes_csv, RunDir(run_dir).checkpoint
     if checkpoint.is_file():
         return f"{checkpoint.name} and {finished_rows(episodes)} finished episode(s)"
     if rows := finished_rows(episodes):
         return f"{rows} finished episode(s) in {episodes.name}"
     return ""
-
-
-def finished_rows(path: Path) -> int:
-    """Complete data lines of a CSV file (header excluded; 0 when absent)."""
-    if not path.is_file():
-        return 0
-    with path.open("rb") as file:
-        return max(file.read().count(b"\n") - 1, 0)

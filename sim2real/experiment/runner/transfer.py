@@ -14,7 +14,8 @@ from typing import Any
 
 import yaml
 
-from sim2real.experiment.runner.checkpoint import load_checkpoint
+from sim2real.experiment.runformat.checkpoint import load_checkpoint
+from sim2real.experiment.runformat.layout import RunDir
 
 #: how deep a folder of runs is searched for the source of a job
 _SEARCH_DEPTH = 4
@@ -46,7 +47,7 @@ class SourceRun:
 
 def run_config(run_dir: Path) -> dict[str, Any] | None:
     """The resolved config of a run dir, or None when ``run_dir`` holds no readable ``.hydra/config.yaml``."""
-    path = run_dir / ".hydra" / "config.yaml"
+    path = RunDir(run_dir).config_yaml
     if not path.is_file():
         return None
     try:
@@ -73,7 +74,7 @@ def find_source_run(source: str | Path, *, algo: str, case: str, seed: int, excl
     root = Path(source).expanduser()
     if not root.is_dir():
         raise TransferError(f"transfer.source = {str(source)!r} is not a directory")
-    if (root / ".hydra" / "config.yaml").is_file():
+    if RunDir(root).config_yaml.is_file():
         return root
     found = []
     for depth in range(1, _SEARCH_DEPTH + 1):

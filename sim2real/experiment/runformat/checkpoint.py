@@ -1,4 +1,4 @@
-"""Checkpoints of a run (``<run dir>/checkpoint.pt``), written atomically after every episode, and RNG state.
+"""The checkpoint of a run (``<run dir>/checkpoint.pt``): its contents, written atomically after every episode.
 
 A checkpoint holds everything needed to continue exactly where the last finished episode left off: the agent's
 ``state_dict()`` (weights, optimiser, replay buffer or data set, its own generators), the python / numpy / torch
@@ -11,15 +11,12 @@ written after it are dropped on resume). The file is written with ``torch.save``
 from __future__ import annotations
 
 import os
-import random
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
-import numpy as np
+from sim2real.experiment.runformat.layout import RunDir
 
-CHECKPOINT_NAME = "checkpoint.pt"
 FORMAT_VERSION = 1
 _PAYLOAD_KEYS = ("format", "position", "agent", "rng")
 
@@ -53,39 +50,6 @@ class RunPosition:
     diagnostics_bytes: int = 0
 
 
-def seed_everything(seed: int) -> None:
-    """Seed python's ``random``, numpy's global generator (tianshou explores with it) and torch."""
-    import torch
-
-    random.seed(seed)
-    np.random.seed(seed % 2**32)
-    torch.manual_seed(seed)
-
-
-def capture_rng(env: gym.Env) -> dict[str, Any]:
-    """The state of every global generator and of ``env``'s ``np_random``."""
-    import torch
-
-    return {
-        "python": random.getstate(),
-        "numpy": np.random.get_state(),
-        "torch": torch.get_rng_state(),
-        "env": env.unwrapped.np_random.bit_generator.state,
-    }
-
-
-def restore_rng(env: gym.Env, state: dict[str, Any]) -> None:
-    """Undo :func:`capture_rng`: the generators continue exactly where they were."""
-    import torch
-
-    random.setstate(state["python"])
-    np.random.set_state(state["numpy"])
-    torch.set_rng_state(state["torch"])
-    generator = np.random.Generator(getattr(np.random, state["env"]["bit_generator"])())
-    generator.bit_generator.state = state["env"]
-    env.unwrapped.np_random = generator
-
-
 def save_checkpoint(
     run_dir: Path,
     position: RunPosition,
@@ -98,8 +62,7 @@ def save_checkpoint(
     ``labels`` (algo, case, backend, seed) identify the run, so that a checkpoint copied into another run's
     directory is refused on resume.
     """
-    path = Path(run_dir) / CHECKPOINT_NAME
-    tmp = path.with_name(f".{CHECKPOINT_NAME}.tmp")  # hidden: not matched by checkpoint* globs
+    path, tmp = RunDir(run_dir).checkpoint, RunDir(run_dir).checkpoint_tmp
     import torch
 
     payload = {"format": FORMAT_VERSION, "position": asdict(position), "agent": agent_state, "rng": rng}
@@ -120,7 +83,7 @@ def load_checkpoint(run_dir: Path) -> dict[str, Any] | None:
         CheckpointError: the file exists but is empty, truncated, garbage, of another format or not a sim2real
             checkpoint; the message names the file.
     """
-    path = Path(run_dir) / CHECKPOINT_NAME
+    path = RunDir(run_dir).checkpoint
     if not path.is_file():
         return None
     import torch

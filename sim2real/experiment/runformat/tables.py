@@ -1,8 +1,10 @@
-"""Append-only CSV tables (fixed columns) and JSON-lines logs, flushed per row, cut back to a checkpointed size."""
+"""The run's tables on disk: append-only CSV tables (fixed columns) and JSON-lines logs, flushed per row and cut
+back to a checkpointed size, and the checked reader of a CSV table (what plotting and the tests read with)."""
 
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -10,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 
 def format_cell(value: Any) -> Any:
@@ -97,3 +100,65 @@ class JsonLines(_AppendedFile):
         clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in record.items()}
         self._file.write(json.dumps(clean, allow_nan=False) + "\n")
         self._file.flush()
+
+
+def finished_rows(path: Path) -> int:
+    """Complete data lines of a CSV file (header excluded; 0 when absent)."""
+    if not path.is_file():
+        return 0
+    with path.open("rb") as file:
+        return max(file.read().count(b"\n") - 1, 0)
+
+
+class TableError(ValueError):
+    """A run CSV that cannot be read as its schema says; the message names the file."""
+
+
+#: columns that hold text; every other column of a run CSV is parsed as numbers
+TEXT_COLUMNS = ("phase", "algo", "case", "backend", "outcome")
+
+
+def read_table(path: Path, columns: Sequence[str], numeric: Sequence[str], warn: list[str]) -> pd.DataFrame:
+    """Read one of a run's CSV files, checked against its ``columns``.
+
+    A last line without a newline (the run is still writing it) is dropped; rows whose ``numeric`` columns do not
+    parse are dropped. Both add a note to ``warn``. The other non-text columns are parsed as numbers (NaN where
+    empty or not a number).
+
+    Raises:
+        TableError: the file is unreadable, empty, or its header is not exactly ``columns`` (in any order).
+    """
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as err:
+        raise TableError(f"{path}: cannot be read ({err.strerror})") from err
+    if text and not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]
+        warn.append(f"{path}: dropped a half-written last line (the run may still be going)")
+    if not text.strip():
+        raise TableError(f"{path}: empty file")
+    rows = list(csv.reader(io.StringIO(text)))
+    header = [name.strip() for name in rows[0]]
+    missing = [c for c in columns if c not in header]
+    unknown = [c for c in header if c not in columns]
+    if missing or unknown:
+        raise TableError(f"{path}: columns do not match the schema (missing {missing}, unknown {unknown})")
+    body = [row for row in rows[1:] if row]
+    if ragged := [i + 2 for i, row in enumerate(body) if len(row) != len(header)]:
+        raise TableError(f"{path}: not a readable CSV (line {ragged[0]} has a different number of fields)")
+    return _coerce_numbers(pd.DataFrame(body, columns=header), path, columns, numeric, warn)
+
+
+def _coerce_numbers(
+    table: pd.DataFrame, path: Path, columns: Sequence[str], numeric: Sequence[str], warn: list[str]
+) -> pd.DataFrame:
+    for name in columns:
+        if name not in TEXT_COLUMNS:
+            table[name] = pd.to_numeric(table[name], errors="coerce")
+    bad = table[list(numeric)].isna().any(axis=1)
+    if bad.any():
+        warn.append(f"{path}: dropped {int(bad.sum())} row(s) with missing or non-numeric values")
+        table = table[~bad].reset_index(drop=True)
+    if "phase" in table:
+        table["phase"] = table["phase"].fillna("").str.strip()
+    return table

@@ -1,13 +1,13 @@
-"""Synthetic run directories in the runner's format, for tests and for previewing the figures without training.
+"""Synthetic run directories in the runner's format, for the plotting tests.
 
-The config is composed from the real presets (arena, case, backend), the CSVs follow
-:mod:`sim2real.experiment.runner.schema`, and test-episode paths are real moves on the case's grid (the oracle's optimal
-actions, or a random walk for an unconverged policy). The rewards are made up: a noisy logistic learning curve.
+The config is composed from the real presets (arena, case, backend); the rows are built and written by the run
+format's own builders and writer (:mod:`sim2real.experiment.runformat`), so they have the runner's shape;
+test-episode paths are real moves on the case's grid (the oracle's optimal actions, or a random walk for an
+unconverged policy). The rewards are made up: a noisy logistic learning curve.
 """
 
 from __future__ import annotations
 
-import csv
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,7 +16,9 @@ import numpy as np
 import yaml
 
 from sim2real.experiment.config.presets import build_params, preset
-from sim2real.experiment.runner.schema import EPISODE_COLUMNS, FIELD_RECORD, STEP_COLUMNS, TRANSFER_RECORD
+from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS, episode_row
+from sim2real.experiment.runformat.layout import RunDir
+from sim2real.experiment.runformat.tables import CsvTable
 from sim2real.sensing.lidar import LidarSpec
 from sim2real.world.build import make_world, world_params
 
@@ -100,9 +102,10 @@ def write_fake_run(run_dir: Path, spec: FakeRunSpec) -> Path:
     rng = np.random.default_rng([spec.seed, len(spec.algo), round(-np.log10(spec.lr) * 100)])
     config = fake_config(spec)
     oracle, world, visible = _oracle_and_world(config)
-    (run_dir / ".hydra").mkdir(parents=True, exist_ok=True)
-    (run_dir / ".hydra" / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
-    (run_dir / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(fake_overrides(spec)))
+    paths = RunDir(run_dir)
+    paths.config_yaml.parent.mkdir(parents=True, exist_ok=True)
+    paths.config_yaml.write_text(yaml.safe_dump(config, sort_keys=False))
+    paths.overrides_yaml.write_text(yaml.safe_dump(fake_overrides(spec)))
     rtf = float(config["backend"]["real_time_factor"])
     episodes, steps, wall = [], [], 0.0
     phases = [("train", i) for i in range(spec.train_episodes)] + [("test", i) for i in range(spec.test_episodes)]
@@ -115,18 +118,23 @@ def write_fake_run(run_dir: Path, spec: FakeRunSpec) -> Path:
             reward = float(sum(r["reward"] for r in rows))
         exec_s = float(sum(r["exec_s"] for r in rows))
         compute_s = spec.compute_s * (1 + 0.1 * rng.random()) if phase == "train" else 0.01
-        wall += compute_s + exec_s if phase == "train" else 0.0
-        episodes.append(_episode_row(spec, phase, index, reward, oracle.reward, compute_s, exec_s, wall))
+        wall += compute_s + exec_s  # as the runner's: test episodes keep counting
+        labels = {"algo": spec.algo, "case": spec.case, "backend": spec.backend, "seed": spec.seed}
+        episodes.append(
+            episode_row(
+                episode=index, phase=phase, reward=reward, optimal_reward=oracle.reward, n_iterations=len(rows),
+                failed_moves=sum(r["outcome"] != "reached" for r in rows), compute_s=compute_s, exec_s=exec_s,
+                reset_s=5.0, wall_s=wall, labels=labels,
+            )
+        )  # fmt: skip
         steps += rows
-    _write_csv(run_dir / "episodes.csv", EPISODE_COLUMNS, episodes)
-    _write_csv(run_dir / "steps.csv", STEP_COLUMNS, steps)
+    _write_table(paths.episodes_csv, EPISODE_COLUMNS, episodes)
+    _write_table(paths.steps_csv, STEP_COLUMNS, steps)
     if spec.expected_optimum is not None:
         record = {"gap": spec.gap, "optimal_reward": oracle.reward, "expected_optimum": spec.expected_optimum}
-        (run_dir / FIELD_RECORD).write_text(json.dumps(record))
+        paths.field_record.write_text(json.dumps(record))
     if spec.transfer_mode != "none":
-        (run_dir / TRANSFER_RECORD).write_text(
-            json.dumps({"mode": spec.transfer_mode, "source_run": spec.transfer_source})
-        )
+        paths.transfer_record.write_text(json.dumps({"mode": spec.transfer_mode, "source_run": spec.transfer_source}))
     return run_dir
 
 
@@ -150,16 +158,8 @@ def _steps_of(world, visible, actions, phase: str, episode: int, rtf: float, rng
     return rows
 
 
-def _episode_row(spec: FakeRunSpec, phase, index, reward, optimum, compute_s, exec_s, wall) -> dict:
-    return dict(
-        episode=index, phase=phase, reward=reward, optimal_reward=optimum, n_iterations=10, failed_moves=0,
-        compute_s=round(compute_s, 4), exec_s=round(exec_s, 4), reset_s=5.0, wall_s=round(wall, 4),
-        algo=spec.algo, case=spec.case, backend=spec.backend, seed=spec.seed,
-    )  # fmt: skip
-
-
-def _write_csv(path: Path, columns: tuple[str, ...], rows: list[dict]) -> None:
-    with path.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(columns), lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(rows)
+def _write_table(path: Path, columns: tuple[str, ...], rows: list[dict]) -> None:
+    table = CsvTable(path, columns)
+    for row in rows:
+        table.write(row)
+    table.close()

@@ -1,0 +1,111 @@
+"""The columns of the two CSV files every run writes, and the builders of one row of each (units: README).
+
+Both builders return every column but the ones the caller adds (a step row's ``episode`` and ``phase``), so a
+row written anywhere (the runner, a test fixture) has one shape.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+#: episodes.csv: one row per episode, flushed when the episode ends.
+EPISODE_COLUMNS: tuple[str, ...] = (
+    "episode",  # 0-based index within its phase
+    "phase",  # train | test
+    "reward",  # episodic reward: sum of the iteration rewards
+    "optimal_reward",  # the oracle's optimum for this case (noise-free simulator)
+    "n_iterations",  # iterations in the episode
+    "failed_moves",  # iterations whose move did not reach its goal (steps.csv outcome other than reached)
+    "compute_s",  # s, measured learning + decision time of the episode
+    "exec_s",  # s, execution time (simulators: modelled robot clock / real_time_factor; robots: measured)
+    "reset_s",  # s, bringing the robot back to the start (not part of exec_s)
+    "wall_s",  # s, cumulative compute_s + exec_s since training began
+    "algo",
+    "case",
+    "backend",
+    "seed",
+)
+
+#: steps.csv: one row per iteration.
+STEP_COLUMNS: tuple[str, ...] = (
+    "episode",
+    "phase",
+    "t",  # iteration within the episode, 0-based
+    "action",  # 0 east, 1 north, 2 west, 3 south
+    "est_x",  # m, map frame: the robot's estimated position after the move
+    "est_y",
+    "true_x",  # m, map frame: ground truth (empty on a real robot)
+    "true_y",
+    "detected",  # N_E detected by the LiDAR detector
+    "true_visible",  # ground-truth visible enemies (-1 on a real robot)
+    "reward",
+    "reached",  # 1 if the robot reached the goal cell
+    "outcome",  # why: reached, blocked, off_field, refused, nav_failed, aborted, timeout, disconnected
+    "exec_s",  # s, execution time of this iteration
+)
+
+
+def episode_row(
+    *,
+    episode: int,
+    phase: str,
+    reward: float,
+    optimal_reward: float,
+    n_iterations: int,
+    failed_moves: int,
+    compute_s: float,
+    exec_s: float,
+    reset_s: float,
+    wall_s: float,
+    labels: Mapping[str, Any],
+) -> dict[str, Any]:
+    """One episodes.csv row; ``labels`` gives the ``algo``, ``case``, ``backend`` and ``seed`` columns (seconds)."""
+    return {
+        "episode": episode,
+        "phase": phase,
+        "reward": reward,
+        "optimal_reward": optimal_reward,
+        "n_iterations": n_iterations,
+        "failed_moves": failed_moves,
+        "compute_s": compute_s,
+        "exec_s": exec_s,
+        "reset_s": reset_s,
+        "wall_s": wall_s,
+        **{key: labels[key] for key in ("algo", "case", "backend", "seed")},
+    }
+
+
+def step_row(t: int, action: int | np.ndarray, reward: float, info: Mapping[str, Any]) -> dict[str, Any]:
+    """The steps.csv fields of one iteration (the caller adds ``episode`` and ``phase``).
+
+    The arena's fields (estimated and true position, detected and visible enemies, reached) come from ``info``,
+    which :class:`~sim2real.envs.arena_env.ArenaEnv` fills; an env without them (a Gymnasium task) leaves those
+    cells empty. A box action is written as its number (1-D) or as a JSON list.
+    """
+    return {
+        "t": t,
+        "action": action_cell(action),
+        "est_x": float(info.get("est_x", math.nan)),
+        "est_y": float(info.get("est_y", math.nan)),
+        "true_x": float(info.get("true_x", math.nan)),
+        "true_y": float(info.get("true_y", math.nan)),
+        "detected": int(info["detected"]) if "detected" in info else None,
+        "true_visible": int(info.get("true_visible", -1)),
+        "reward": float(reward),
+        "reached": bool(info.get("reached", True)),
+        "outcome": str(info.get("outcome", "")),
+        "exec_s": float(info.get("exec_s", 0.0)),
+    }
+
+
+def action_cell(action: int | np.ndarray) -> int | float | str:
+    """A discrete action as its index; a box action as a float (one dimension) or a JSON list of floats."""
+    if isinstance(action, int | np.integer):
+        return int(action)
+    values = np.asarray(action, dtype=float).ravel()
+    return float(values[0]) if values.size == 1 else json.dumps([round(float(v), 6) for v in values])

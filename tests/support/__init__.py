@@ -1,0 +1,1 @@
+"""Helpers the tests share: CLI subprocesses, hand-written and synthetic run dirs."""
