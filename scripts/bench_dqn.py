@@ -22,7 +22,7 @@ import torch
 
 from sim2real.agents.dqn import make_agent
 from sim2real.agents.dqn_params import DQNParams
-from sim2real.envs.arena_env import ArenaEnv
+from sim2real.experiment.factory import build_arena_env
 from sim2real.experiment.runner.episode import run_episode
 from sim2real.experiment.runner.seeding import seed_everything
 
@@ -37,7 +37,7 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     seed_everything(0)
-    env = ArenaEnv(case=args.case, backend="sim")
+    env = build_arena_env(case=args.case, backend="sim")
     agent = make_agent(DQNParams(), env, seed=0)
     run_episode(env, agent, learn=True, seed=0)  # not timed: first-episode effects
     results = [run_episode(env, agent, learn=True) for _ in range(args.episodes)]

@@ -45,11 +45,11 @@ def run_own_loop(case: str, backend: str, seed: int, episodes: int, tests: int, 
 
     from sim2real.agents.pilco.agent import make_agent
     from sim2real.agents.pilco.params import PilcoParams
-    from sim2real.envs.arena_env import ArenaEnv
+    from sim2real.experiment.factory import build_arena_env
 
     torch.set_num_threads(1)
     torch.manual_seed(seed)
-    env = ArenaEnv(case=case, backend=backend)
+    env = build_arena_env(case=case, backend=backend)
     optimal = env.oracle.reward
     agent = make_agent(PilcoParams(**overrides), env, seed)
     rewards, compute, nan_seen = [], [], False

@@ -26,9 +26,9 @@ import time
 
 from sim2real.core.types import Pose2D
 from sim2real.experiment.config.presets import build_params, preset
+from sim2real.experiment.factory import build_world
 from sim2real.robots.base import RobotUnavailable
 from sim2real.robots.ros.backend import RosBackend, RosParams
-from sim2real.world.build import make_world, world_params
 
 
 def main() -> int:
@@ -38,7 +38,7 @@ def main() -> int:
     parser.add_argument("--moves", type=int, default=5)
     parser.add_argument("--warm-s", type=float, default=6.0, help="refused: wait this long for the caches to fill")
     args = parser.parse_args()
-    world = make_world(*world_params("icra2019", "1v2"))
+    world = build_world(arena="icra2019", case="1v2")
     values = {**preset("backend", "ros"), "port": args.port, "settle_s": 0.0}
     began_wall, began_cpu = time.monotonic(), resource.getrusage(resource.RUSAGE_SELF).ru_utime
     backend = RosBackend(build_params(RosParams, values, "backend"), world)

@@ -13,11 +13,11 @@ import time
 
 import numpy as np
 
-from sim2real.envs.arena_env import ArenaEnv
+from sim2real.experiment.factory import build_arena_env
 
 
 def run(steps: int, case: str, backend: str, seed: int = 0) -> dict[str, float]:
-    env = ArenaEnv(case=case, backend=backend)
+    env = build_arena_env(case=case, backend=backend)
     rng = np.random.default_rng(seed)
     actions = rng.integers(0, 4, size=steps)
     env.reset(seed=seed)

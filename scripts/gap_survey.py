@@ -24,6 +24,7 @@ import yaml
 from sim2real.envs.arena_env import ArenaEnv
 from sim2real.envs.oracle import expected_reward_map
 from sim2real.experiment.config.presets import preset
+from sim2real.experiment.factory import build_arena_env
 
 
 def nominal_path_expected(env: ArenaEnv, actions: tuple[int, ...], scans_per_cell: int = 32) -> float:
@@ -53,12 +54,12 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     extra = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.set)}
     for case in args.cases.split(","):
-        actions = ArenaEnv(case=case).oracle.actions
+        actions = build_arena_env(case=case).oracle.actions
         for gap in args.gaps.split(","):
             lines = []
             for seed in range(args.fields):
                 backend = {**preset("backend", args.backend), "gap": {**preset("gap", gap), **extra, "seed": seed}}
-                env = ArenaEnv(case=case, backend=backend)
+                env = build_arena_env(case=case, backend=backend)
                 lines.append(
                     {
                         "case": case, "gap": gap, "field_seed": seed, "optimal_reward": env.oracle.reward,

@@ -1,8 +1,11 @@
 """sim2real: the sim-versus-real study of Deep PILCO and Deep Q-Learning on the RoboMaster arena."""
 
-from sim2real.envs import ENV_ID, register
+import gymnasium as gym
 
-register()
+from sim2real.envs import ENV_ID
+
+if ENV_ID not in gym.registry:  # gym.make("sim2real/Arena-v0", case="1v2", backend="twin") builds from presets
+    gym.register(id=ENV_ID, entry_point="sim2real.experiment.factory:build_arena_env")
 
 __all__ = ["ENV_ID"]
 __version__ = "0.1.0"

@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from sim2real.agents.registry import ALGORITHMS, agent_factory, params_class
-from sim2real.envs.arena_env import ArenaEnv
+from sim2real.experiment.factory import build_arena_env
 from sim2real.experiment.runner.episode import run_episode
 from sim2real.experiment.runner.seeding import capture_rng, restore_rng, seed_everything
 
@@ -36,7 +36,7 @@ def tiny_params(algo: str):
 
 
 def build(algo: str, seed: int):
-    env = ArenaEnv(case="1v1", backend="twin")
+    env = build_arena_env(case="1v1", backend="twin")
     seed_everything(seed)
     return env, agent_factory(algo)(tiny_params(algo), env, seed)
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from sim2real.core.errors import ConfigError
-from sim2real.envs.arena_env import ArenaEnv
 from sim2real.envs.oracle import solve_case, visibility_map
+from sim2real.experiment.factory import build_arena_env
 from sim2real.world.arena import ArenaError
 
 
@@ -27,7 +27,7 @@ def _moves_from_start(env):
 
 @pytest.mark.parametrize(("case", "target", "enemies"), [("1v1", 1, 1), ("1v2", 2, 2)])
 def test_shipped_cases(case, target, enemies):
-    env = ArenaEnv(case=case)
+    env = build_arena_env(case=case)
     assert env.target == target and len(env.world.case.enemies) == enemies
     visible = visibility_map(env.world, env.lidar)
     dist = _moves_from_start(env)
@@ -60,25 +60,25 @@ def _case(**overrides):
 )
 def test_bad_cases_name_the_field_and_value(case, message):
     with pytest.raises((ArenaError, ConfigError), match=message):
-        ArenaEnv(case=case)
+        build_arena_env(case=case)
 
 
 def test_start_in_a_blocked_cell_is_named():
     with pytest.raises(ArenaError, match=r"case.start = \[3.1, 0.5\] falls in cell \(0, 3\), which is blocked"):
-        ArenaEnv(case=_case(start=[3.1, 0.5]))
+        build_arena_env(case=_case(start=[3.1, 0.5]))
 
 
 def test_cell_size_that_disconnects_start_from_every_rewarding_cell():
     arena = {"name": "split", "size": [3.0, 1.0], "cell_size": 1.0, "obstacles": {"wall": [1.45, 0.0, 1.55, 1.0]}}
     with pytest.raises(ArenaError, match=r"arena.cell_size = 1.0 m .*no cell reachable from case.start"):
-        ArenaEnv(arena=arena, case=_case(enemies=[[2.5, 0.5, 90.0]], start=[0.5, 0.5]))
+        build_arena_env(arena=arena, case=_case(enemies=[[2.5, 0.5, 90.0]], start=[0.5, 0.5]))
 
 
 def test_wrong_type_in_a_case_names_the_key():
     with pytest.raises(ConfigError, match=r"case.target"):
-        ArenaEnv(case=_case(target="many"))
+        build_arena_env(case=_case(target="many"))
 
 
 def test_unknown_preset_lists_the_available_ones():
     with pytest.raises(ConfigError, match=r"no case preset '3v3'; available: \['1v1', '1v2'\]"):
-        ArenaEnv(case="3v3")
+        build_arena_env(case="3v3")

@@ -7,8 +7,8 @@ from hydra import compose, initialize_config_module
 from omegaconf import OmegaConf
 
 from sim2real.agents.dqn_params import DQNParams
-from sim2real.apps.train import build_env, validate
 from sim2real.experiment.config.schema import packaged_options, register_configs
+from sim2real.experiment.factory import build_env, validate
 from sim2real.robots.sim import SimParams
 from sim2real.world.build import ArenaParams
 from sim2real.world.case import Case
@@ -32,7 +32,7 @@ def test_defaults_train_deep_pilco_and_each_algorithm_sets_its_episodes():
 
 def test_dqn_defaults_are_the_paper_settings():
     cfg = compose_train(["algo=dqn"])
-    params = validate(cfg)["algo"]
+    params = validate(cfg).algo
     assert params == DQNParams()  # the yaml and the dataclass defaults agree
     assert (params.hidden_sizes, params.eps_train, params.lr, params.gamma, params.buffer_size) == (
         [128, 128], 0.1, 0.001, 0.9, 20000)  # fmt: skip
@@ -40,7 +40,7 @@ def test_dqn_defaults_are_the_paper_settings():
 
 
 def test_real_robot_preset_has_16_units():
-    assert validate(compose_train(["algo=dqn_real"]))["algo"].hidden_sizes == [16, 16]
+    assert validate(compose_train(["algo=dqn_real"])).algo.hidden_sizes == [16, 16]
 
 
 @pytest.mark.parametrize("option", packaged_options("algo"))
@@ -49,7 +49,7 @@ def test_every_algo_option_composes_typed_and_builds_its_params(option):
     from sim2real.agents.registry import params_class
 
     assert OmegaConf.get_type(cfg.algo) is params_class(cfg.algo.name)
-    assert isinstance(validate(cfg)["algo"], params_class(cfg.algo.name))
+    assert isinstance(validate(cfg).algo, params_class(cfg.algo.name))
 
 
 @pytest.mark.parametrize("option", packaged_options("backend"))

@@ -6,9 +6,9 @@ import pytest
 from hydra import compose, initialize_config_module
 from omegaconf import OmegaConf
 
-from sim2real.apps.train import build_env, build_run, validate
 from sim2real.envs.gym_task import DiscretisedActions, TaskParams
 from sim2real.experiment.config.schema import packaged_options, register_configs
+from sim2real.experiment.factory import build_env, build_run, validate
 from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS
 from sim2real.experiment.runner.run import RunStopped, run_training
 
@@ -24,7 +24,7 @@ def compose_train(overrides: list[str]):
 @pytest.mark.parametrize("option", packaged_options("task"))
 def test_every_task_option_validates_and_builds_its_env(option):
     cfg = compose_train([f"task={option}"])
-    task = validate(cfg)["task"]
+    task = validate(cfg).task
     assert isinstance(task, TaskParams) and task.name == option
     env = build_env(cfg, task)
     obs, _ = env.reset(seed=0)

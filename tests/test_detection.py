@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from sim2real.core.types import Pose2D, Scan
-from sim2real.envs.arena_env import ArenaEnv
 from sim2real.envs.oracle import visibility_map
+from sim2real.experiment.factory import build_arena_env
 from sim2real.sensing.detection import DetectionParams, detect_enemies
 from sim2real.sensing.lidar import simulate_scan
 from sim2real.sensing.visibility import static_scene
@@ -11,7 +11,7 @@ from sim2real.world.geometry import Boxes, box_corners, convex_polygons_overlap
 
 
 def _env(enemies, target=1):
-    return ArenaEnv(case={"name": "t", "start": [0.5, 0.5], "enemies": enemies, "target": target})
+    return build_arena_env(case={"name": "t", "start": [0.5, 0.5], "enemies": enemies, "target": target})
 
 
 def _free_poses(env, n, rng):
@@ -52,7 +52,7 @@ def _unoccluded(env, pose, hits, n_static):
 @pytest.mark.parametrize("case", ["1v1", "1v2"])
 def test_each_enemy_found_within_15cm_noise_free(case):
     """Every enemy in full view is detected within 0.15 m; partly hidden ones within 0.35 m."""
-    env = ArenaEnv(case=case)
+    env = build_arena_env(case=case)
     enemies = np.array([[x, y] for x, y, _ in env.world.case.enemies])
     n_static = len(static_scene(env.world.arena))
     rng = np.random.default_rng(2)
@@ -74,7 +74,7 @@ def test_each_enemy_found_within_15cm_noise_free(case):
 
 @pytest.mark.parametrize("case", ["1v1", "1v2"])
 def test_noise_free_detection_agrees_with_ground_truth_on_free_cells(case):
-    env = ArenaEnv(case=case)
+    env = build_arena_env(case=case)
     truth = visibility_map(env.world, env.lidar, env.detection_params.min_points)
     cells = env.world.grid.free_cells()
     agree = 0

@@ -10,7 +10,7 @@ from tianshou.algorithm import DQN
 
 from sim2real.agents.dqn import DQNAgent, make_agent, warm_up
 from sim2real.agents.dqn_params import DQNParams
-from sim2real.envs.arena_env import ArenaEnv
+from sim2real.experiment.factory import build_arena_env
 from sim2real.experiment.runner.episode import run_episode
 from sim2real.experiment.runner.seeding import seed_everything
 
@@ -19,7 +19,7 @@ SMALL = DQNParams(hidden_sizes=[16, 16], buffer_size=200, batch_size=8)
 
 @pytest.fixture(scope="module")
 def env():
-    return ArenaEnv(case="1v2", backend="sim")
+    return build_arena_env(case="1v2", backend="sim")
 
 
 def q_values(agent: DQNAgent, obs_BO: np.ndarray) -> np.ndarray:

@@ -4,7 +4,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import sim2real
-from sim2real.envs.arena_env import ArenaEnv
+from sim2real.experiment.factory import build_arena_env
 
 
 @pytest.mark.parametrize("backend", ["sim", "twin"])
@@ -26,15 +26,15 @@ def _rollout(env, seed, actions):
 @pytest.mark.parametrize("backend", ["sim", "twin"])
 def test_deterministic_under_reset_seed(backend):
     actions = [0, 0, 1, 1, 0, 3, 2, 1, 0, 0]
-    a = _rollout(ArenaEnv(case="1v2", backend=backend), 7, actions)
-    b = _rollout(ArenaEnv(case="1v2", backend=backend), 7, actions)
-    c = _rollout(ArenaEnv(case="1v2", backend=backend), 8, actions)
+    a = _rollout(build_arena_env(case="1v2", backend=backend), 7, actions)
+    b = _rollout(build_arena_env(case="1v2", backend=backend), 7, actions)
+    c = _rollout(build_arena_env(case="1v2", backend=backend), 8, actions)
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
     assert not all(np.array_equal(x, y) for x, y in zip(a, c, strict=True))
 
 
 def test_episode_reward_timing_and_info():
-    env = ArenaEnv(case="1v1", backend="sim")
+    env = build_arena_env(case="1v1", backend="sim")
     obs, info = env.reset(seed=0)
     assert obs.shape == (9,) and obs.dtype == np.float32
     assert info["cell"] == (0, 0) and info["robot_s"] == 0.0
@@ -53,7 +53,7 @@ def test_episode_reward_timing_and_info():
 
 
 def test_blocked_goal_leaves_the_robot_in_place():
-    env = ArenaEnv(case="1v1")
+    env = build_arena_env(case="1v1")
     env.reset(seed=0)
     env.step(0)
     env.step(0)  # now at (0, 2), next to O1
@@ -64,7 +64,7 @@ def test_blocked_goal_leaves_the_robot_in_place():
 
 def test_twin_has_navigation_failures_and_sim_has_none():
     def failures(backend):
-        env = ArenaEnv(case="1v1", backend=backend)
+        env = build_arena_env(case="1v1", backend=backend)
         env.reset(seed=3)
         count = 0
         for t in range(300):
@@ -79,7 +79,7 @@ def test_twin_has_navigation_failures_and_sim_has_none():
 
 
 def test_invalid_action_is_rejected():
-    env = ArenaEnv()
+    env = build_arena_env()
     env.reset(seed=0)
     with pytest.raises(ValueError, match="not in Discrete"):
         env.step(4)
@@ -88,20 +88,20 @@ def test_invalid_action_is_rejected():
 def test_every_move_names_its_outcome_and_a_refused_move_costs_refused_move_s():
     from sim2real.experiment.config.presets import preset
 
-    env = ArenaEnv(case="1v1", backend="sim")
+    env = build_arena_env(case="1v1", backend="sim")
     env.reset(seed=0)
     outcomes = [env.step(a)[4]["outcome"] for a in (3, 2, 0, 0, 0)]  # south, west: off the field; east x3
     assert outcomes == ["off_field", "off_field", "reached", "reached", "blocked"]  # the third east hits O1
     _, _, _, _, info = env.step(0)
     assert info["robot_s"] == pytest.approx(6.0)  # null: planning_s + settle_s, the time model's default
-    cheap = ArenaEnv(case="1v1", backend={**preset("backend", "sim"), "refused_move_s": 0.1})
+    cheap = build_arena_env(case="1v1", backend={**preset("backend", "sim"), "refused_move_s": 0.1})
     cheap.reset(seed=0)
     _, _, _, _, info = cheap.step(3)
     assert (info["outcome"], info["robot_s"]) == ("off_field", pytest.approx(0.1))  # what backend=ros measures
 
 
 def test_navigation_failures_are_outcome_nav_failed():
-    env = ArenaEnv(case="1v1", backend="twin")
+    env = build_arena_env(case="1v1", backend="twin")
     env.reset(seed=3)
     seen = set()
     for t in range(300):

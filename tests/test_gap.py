@@ -12,6 +12,7 @@ from sim2real.core.types import Pose2D
 from sim2real.envs.arena_env import ArenaEnv
 from sim2real.envs.oracle import solve_field
 from sim2real.experiment.config.presets import build_params, preset
+from sim2real.experiment.factory import build_arena_env
 from sim2real.robots.gap_params import GapParams
 from sim2real.robots.sim import SimParams
 from sim2real.sensing.lidar import simulate_scan
@@ -46,13 +47,13 @@ def rows(env: ArenaEnv, seed: int, episodes: int = 3) -> list[list]:
 @pytest.mark.parametrize("case", ["1v1", "1v2"])
 def test_gap_none_reproduces_the_twin_row_for_row(case):
     expected = json.loads(GOLDEN.read_text())[case]  # recorded from the twin before the gap model existed
-    assert rows(ArenaEnv(case=case, backend=twin()), seed=11) == expected
-    assert rows(ArenaEnv(case=case, backend="twin"), seed=11) == expected
+    assert rows(build_arena_env(case=case, backend=twin()), seed=11) == expected
+    assert rows(build_arena_env(case=case, backend="twin"), seed=11) == expected
 
 
 @pytest.mark.parametrize("case", ["1v1", "1v2"])
 def test_the_field_oracle_of_no_gap_is_the_nominal_oracle(case):
-    env = ArenaEnv(case=case, backend="twin")
+    env = build_arena_env(case=case, backend="twin")
     field_oracle = solve_field(env.world, env.backend.field, env.lidar, env.detection_params)
     assert field_oracle.reward == env.oracle.reward == 8.0
     assert field_oracle.actions == env.oracle.actions
@@ -60,7 +61,9 @@ def test_the_field_oracle_of_no_gap_is_the_nominal_oracle(case):
 
 def test_the_draw_is_deterministic_per_seed_and_each_component_independent():
     def record(**gap):
-        return ArenaEnv(case="1v2", backend=preset_gap("strong") | {"gap": {**preset("gap", "strong"), **gap}}).backend
+        return build_arena_env(
+            case="1v2", backend=preset_gap("strong") | {"gap": {**preset("gap", "strong"), **gap}}
+        ).backend
 
     a, b, c = record(seed=3).field.record(), record(seed=3).field.record(), record(seed=4).field.record()
     assert a == b and a != c
@@ -68,7 +71,7 @@ def test_the_draw_is_deterministic_per_seed_and_each_component_independent():
     assert no_clutter["obstacles"] == a["obstacles"] and no_clutter["extra_boxes"] == a["extra_boxes"]
     less_shift = record(seed=3, obstacle_shift_m=0.05).field.record()
     assert less_shift["lidar_mount"] == a["lidar_mount"] and less_shift["extra_boxes"] != []
-    env_a, env_b = (ArenaEnv(case="1v2", backend=preset_gap("strong", 3)) for _ in range(2))
+    env_a, env_b = (build_arena_env(case="1v2", backend=preset_gap("strong", 3)) for _ in range(2))
     assert rows(env_a, seed=5, episodes=2) == rows(env_b, seed=5, episodes=2)  # per-scan noise too
 
 
@@ -80,8 +83,8 @@ def _range_ahead(env: ArenaEnv, pose: Pose2D) -> float:
 
 
 def test_a_displaced_obstacle_moves_the_scan_hit_points():
-    nominal = ArenaEnv(case="1v1", backend=twin())
-    shifted = ArenaEnv(case="1v1", backend=twin(obstacle_shift_m=0.1, seed=2))
+    nominal = build_arena_env(case="1v1", backend=twin())
+    shifted = build_arena_env(case="1v1", backend=twin(obstacle_shift_m=0.1, seed=2))
     o4 = np.array(shifted.backend.field.record()["obstacles"][3])  # O4, 3.5..4.5 x 2.375..2.625 on the map
     dy = o4[:, 1].min() - 2.375
     assert abs(dy) > 0.01  # this seed moves it by a few centimetres
@@ -92,7 +95,7 @@ def test_a_displaced_obstacle_moves_the_scan_hit_points():
 
 def test_clutter_produces_detections_where_there_are_none():
     def detections(clutter_rate):
-        env = ArenaEnv(case="1v1", backend=twin(clutter_rate=clutter_rate, seed=1))
+        env = build_arena_env(case="1v1", backend=twin(clutter_rate=clutter_rate, seed=1))
         env.reset(seed=0)
         return [env.detect(env.backend.sense_in((0, 0))).count for _ in range(60)]
 
@@ -103,8 +106,8 @@ def test_clutter_produces_detections_where_there_are_none():
 
 def test_a_lidar_mount_yaw_error_turns_the_detections_about_the_laser():
     cell = (2, 2)  # sees the 1v1 enemy at (4.5, 1.0)
-    nominal = ArenaEnv(case="1v1", backend=twin())
-    turned = ArenaEnv(case="1v1", backend=twin(lidar_yaw_deg=3.0, seed=5))
+    nominal = build_arena_env(case="1v1", backend=twin())
+    turned = build_arena_env(case="1v1", backend=twin(lidar_yaw_deg=3.0, seed=5))
     error = turned.backend.field.lidar.mount_yaw - nominal.lidar.mount_yaw
     assert abs(np.rad2deg(error)) > 1.0
 
@@ -124,7 +127,7 @@ def test_a_lidar_mount_yaw_error_turns_the_detections_about_the_laser():
 
 
 def test_localisation_bias_moves_where_the_robot_stops_not_what_it_believes():
-    env = ArenaEnv(case="1v1", backend=twin(localisation_bias_m=0.1, seed=3) | {"stop_noise": 0.0})
+    env = build_arena_env(case="1v1", backend=twin(localisation_bias_m=0.1, seed=3) | {"stop_noise": 0.0})
     error = env.backend.field.localisation
     assert abs(error.dx) + abs(error.dy) > 0.02
     env.reset(seed=0)
@@ -135,7 +138,7 @@ def test_localisation_bias_moves_where_the_robot_stops_not_what_it_believes():
 
 
 def test_extra_boxes_missing_obstacles_and_a_scaled_field_change_the_world():
-    env = ArenaEnv(case="1v2", backend=twin(extra_boxes=3, missing_obstacles=1, field_scale=0.02, seed=0))
+    env = build_arena_env(case="1v2", backend=twin(extra_boxes=3, missing_obstacles=1, field_scale=0.02, seed=0))
     record = env.backend.field.record()
     assert len(record["extra_boxes"]) == 3 and len(record["missing_obstacles"]) == 1
     assert len(record["obstacles"]) == 6  # the seven map obstacles, one missing
@@ -146,7 +149,7 @@ def test_extra_boxes_missing_obstacles_and_a_scaled_field_change_the_world():
 
 def test_time_spread_and_speed_error_change_the_move_time():
     def move_times(**gap):
-        env = ArenaEnv(case="1v1", backend=twin(**gap) | {"time_jitter": 0.0, "nav_failure_prob": 0.0})
+        env = build_arena_env(case="1v1", backend=twin(**gap) | {"time_jitter": 0.0, "nav_failure_prob": 0.0})
         env.reset(seed=0)
         return [env.step(a)[4]["robot_s"] for a in (1, 3, 1, 3)]
 
@@ -156,7 +159,7 @@ def test_time_spread_and_speed_error_change_the_move_time():
 
 
 def test_navigation_failures_of_the_gap_add_to_the_backend_ones():
-    env = ArenaEnv(case="1v1", backend=twin(nav_failure_prob=0.5) | {"nav_failure_prob": 0.0})
+    env = build_arena_env(case="1v1", backend=twin(nav_failure_prob=0.5) | {"nav_failure_prob": 0.0})
     env.reset(seed=0)
     failed = sum("navigation failed" in env.step([1, 3][t % 2])[4]["message"] for t in range(40))
     assert 10 <= failed <= 30
@@ -199,7 +202,7 @@ def test_every_preset_is_a_valid_gap_and_only_none_is_inactive():
 
 
 def test_the_expected_optimum_probes_are_independent_of_each_other():
-    env = ArenaEnv(case="1v1", backend=twin(localisation_drift_m=0.05, seed=0) | {"stop_noise": 0.0})
+    env = build_arena_env(case="1v1", backend=twin(localisation_drift_m=0.05, seed=0) | {"stop_noise": 0.0})
     env.reset(seed=0)
     error = env.backend.field.localisation
     offsets = []

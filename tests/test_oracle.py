@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from sim2real.envs.arena_env import ArenaEnv
 from sim2real.envs.oracle import optimal_episode, solve_case, visibility_map
+from sim2real.experiment.factory import build_arena_env
 from sim2real.world.arena import arena_from_spec
 from sim2real.world.grid import Grid
 
@@ -32,7 +32,7 @@ def test_dp_in_open_space_must_leave_and_come_back():
 
 
 def test_oracle_of_a_small_arena_with_an_enemy():
-    env = ArenaEnv(
+    env = build_arena_env(
         arena={"name": "small", "size": [3.0, 2.0], "cell_size": 1.0, "obstacles": {"wall": [1.45, 0.0, 1.55, 1.0]}},
         case={"name": "s", "start": [0.5, 0.5], "enemies": [[2.5, 0.5, 90.0]], "target": 1, "episode_length": 4},
     )
@@ -46,7 +46,7 @@ def test_oracle_of_a_small_arena_with_an_enemy():
 
 @pytest.mark.parametrize("case", ["1v1", "1v2"])
 def test_oracle_matches_an_executed_episode(case):
-    env = ArenaEnv(case=case)
+    env = build_arena_env(case=case)
     result = solve_case(env.world, env.lidar)
     env.reset(seed=0)
     total = sum(env.step(a)[1] for a in result.actions)

@@ -24,6 +24,7 @@ from sim2real.agents.pilco.task import PilcoTask
 from sim2real.envs.arena_env import ArenaEnv
 from sim2real.envs.oracle import solve_case
 from sim2real.experiment.config.presets import build_params, preset
+from sim2real.experiment.factory import build_arena_env
 
 torch.set_num_threads(1)
 
@@ -35,7 +36,7 @@ FAST = {"model_iterations": 100, "policy_iterations": 30, "particles": 10, "hidd
 
 
 def tiny_env() -> ArenaEnv:
-    return ArenaEnv(case=TINY_CASE, arena=TINY_ARENA, backend="sim")
+    return build_arena_env(case=TINY_CASE, arena=TINY_ARENA, backend="sim")
 
 
 def play(env: gym.Env, agent: PilcoAgent, explore: bool, seed: int | None = None) -> float:

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from sim2real.core.errors import ConfigError
-from sim2real.envs.arena_env import ArenaEnv
 from sim2real.experiment.config.presets import build_params, preset
+from sim2real.experiment.factory import build_arena_env
 from sim2real.robots.sim import SimParams
 from sim2real.world.arena import ArenaError, arena_from_spec
 from sim2real.world.build import ArenaParams
@@ -57,8 +57,8 @@ def test_bad_grid_settings_name_the_key(values, key):
 @needs_map
 @pytest.mark.parametrize("case", ["1v1", "1v2"])
 def test_the_real_map_gives_the_nominal_8_by_5_grid_and_the_cases_work(case):
-    nominal = ArenaEnv(case=case)
-    real = ArenaEnv(case=case, arena=rosmap())
+    nominal = build_arena_env(case=case)
+    real = build_arena_env(case=case, arena=rosmap())
     grid, expected = real.world.grid, nominal.world.grid
     assert grid.shape == expected.shape == (5, 8)
     assert all(grid.centre(c) == expected.centre(c) for c in np.ndindex(*grid.shape))
@@ -76,7 +76,7 @@ def test_the_real_map_gives_the_nominal_8_by_5_grid_and_the_cases_work(case):
 def test_the_real_map_without_the_explicit_grid_reports_the_grid_it_got():
     values = rosmap(grid_align="centre", grid_slack=0.0, map_offset=[0.0, 0.0])  # whole cells, centred, map frame
     with pytest.raises(ArenaError) as error:
-        ArenaEnv(case="1v2", arena=values)
+        build_arena_env(case="1v2", arena=values)
     message = str(error.value)
     assert "case.start = [0.5, 0.5] falls in cell (-1, -1), which lies outside the 7 x 4 grid" in message
     assert "field x 0.100..8.050, y 0.100..5.050 m" in message and "arena.grid_origin" in message
@@ -86,7 +86,7 @@ def test_the_real_map_without_the_explicit_grid_reports_the_grid_it_got():
 def test_the_real_map_as_the_twins_gap():
     backend = {**preset("backend", "twin"), "gap": {**preset("gap", "none"), "name": "rosmap",
                                                      "map_yaml": str(SHARED_MAP)}}  # fmt: skip
-    env = ArenaEnv(case="1v2", backend=backend)
+    env = build_arena_env(case="1v2", backend=backend)
     field = env.backend.field
     assert [o.name for o in env.world.arena.obstacles] == [f"O{i}" for i in range(1, 8)]  # the detector's map
     assert (field.bounds.x_min, field.bounds.x_max) == pytest.approx((0.0, 7.95))
@@ -99,4 +99,4 @@ def test_the_real_map_as_the_twins_gap():
     params = build_params(SimParams, backend, "backend")
     assert params.gap.active and params.gap.map_offset is None  # the map's inner wall corner: 0.10 m here
     shifted = {**backend, "gap": {**backend["gap"], "map_offset": [0.0, 0.0]}}  # left in the map frame
-    assert ArenaEnv(case="1v2", backend=shifted).backend.field.bounds.x_min == pytest.approx(0.10)
+    assert build_arena_env(case="1v2", backend=shifted).backend.field.bounds.x_min == pytest.approx(0.10)

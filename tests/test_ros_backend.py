@@ -18,13 +18,13 @@ import pytest
 from sim2real.apps.emulator.faults import EmulatorFaults
 from sim2real.apps.emulator.server import EmulatorTopics, RobotEmulator
 from sim2real.core.types import Pose2D
-from sim2real.envs.arena_env import ArenaEnv
 from sim2real.envs.oracle import solve_case
 from sim2real.experiment.config.presets import build_params, preset
+from sim2real.experiment.factory import build_arena_env, build_world
 from sim2real.robots.base import RobotUnavailable
 from sim2real.robots.ros.backend import RosBackend, RosParams
 from sim2real.robots.sim import SimParams
-from sim2real.world.build import World, make_world, world_params
+from sim2real.world.build import World
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -43,7 +43,7 @@ FAST = {
 
 @pytest.fixture(scope="module")
 def world() -> World:
-    return make_world(*world_params("icra2019", "1v2"))
+    return build_world(arena="icra2019", case="1v2")
 
 
 @pytest.fixture
@@ -89,7 +89,7 @@ def test_oracle_actions_earn_the_oracle_reward_through_rosbridge(
     world: World, emulator: RobotEmulator, preset_name: str
 ) -> None:
     """Frames, stamps, scans and detection all line up: the oracle's plan earns its reward on the emulator."""
-    env = ArenaEnv(case="1v2", backend=ros_values(emulator, preset_name))
+    env = build_arena_env(case="1v2", backend=ros_values(emulator, preset_name))
     try:
         oracle = solve_case(env.world, env.lidar, env.detection_params.min_points)
         obs, info = env.reset(seed=0)
@@ -251,7 +251,7 @@ def test_scans_that_pause_briefly_are_waited_for(backend: RosBackend, emulator: 
 
 
 def test_null_ranges_become_nan_and_detection_still_runs(world: World, emulator: RobotEmulator) -> None:
-    env = ArenaEnv(case="1v2", backend=ros_values(emulator))
+    env = build_arena_env(case="1v2", backend=ros_values(emulator))
     try:
         env.reset(seed=0)
         emulator.faults.nan_fraction = 0.3

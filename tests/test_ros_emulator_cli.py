@@ -12,8 +12,8 @@ import pytest
 
 from sim2real.apps.emulator.cli import build_parser, emulator_from_args, main
 from sim2real.experiment.config.presets import build_params, preset
+from sim2real.experiment.factory import build_world
 from sim2real.robots.ros.backend import RosBackend, RosParams
-from sim2real.world.build import make_world, world_params
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -45,7 +45,7 @@ def test_console_script_serves_a_backend_and_stops_on_ctrl_c() -> None:
     try:
         banner = process.stdout.readline()
         port = int(re.search(r"ws://127\.0\.0\.1:(\d+)", banner).group(1))
-        world = make_world(*world_params("icra2019", "1v2"))
+        world = build_world(arena="icra2019", case="1v2")
         values = {**preset("backend", "ros"), "port": port, "settle_s": 0.0, "connect_timeout_s": 5.0}
         backend = RosBackend(build_params(RosParams, values, "backend"), world)
         try:

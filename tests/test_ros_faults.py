@@ -16,10 +16,11 @@ from sim2real.apps.emulator.faults import EmulatorFaults
 from sim2real.apps.emulator.server import EmulatorTopics, RobotEmulator
 from sim2real.core.types import Pose2D
 from sim2real.experiment.config.presets import build_params, preset
+from sim2real.experiment.factory import build_world
 from sim2real.robots.base import OUTCOMES, RobotUnavailable
 from sim2real.robots.ros.backend import RosBackend, RosParams
 from sim2real.robots.sim import SimParams
-from sim2real.world.build import World, make_world, world_params
+from sim2real.world.build import World
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -38,7 +39,7 @@ FAST = {
 
 @pytest.fixture(scope="module")
 def world() -> World:
-    return make_world(*world_params("icra2019", "1v2"))
+    return build_world(arena="icra2019", case="1v2")
 
 
 def emulator(world: World, **kwargs: Any) -> RobotEmulator:

@@ -13,9 +13,9 @@ import pytest
 
 from sim2real.apps.emulator.faults import EmulatorFaults
 from sim2real.apps.emulator.server import RobotEmulator
+from sim2real.experiment.factory import build_world
 from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS
 from sim2real.robots.sim import SimParams
-from sim2real.world.build import make_world, world_params
 
 pytestmark = [
     pytest.mark.timeout(240),
@@ -28,7 +28,7 @@ pytestmark = [
 
 @pytest.fixture
 def emulator() -> Iterator[RobotEmulator]:
-    world = make_world(*world_params("icra2019", "1v2"))
+    world = build_world(arena="icra2019", case="1v2")
     emu = RobotEmulator(world, SimParams(), EmulatorFaults(), time_scale=1000.0, publish_hz=50.0)
     emu.start()
     yield emu
@@ -108,7 +108,7 @@ def test_a_robot_that_fails_before_the_first_episode_leaves_nothing_behind(run_t
 
 def test_nav2_against_a_ros1_bridge_stops_at_once_with_the_bridges_words(run_train, tmp_path: Path) -> None:
     """It used to wait goal_timeout_s + 5 s per move, count every move failed, and exit 0."""
-    world = make_world(*world_params("icra2019", "1v2"))
+    world = build_world(arena="icra2019", case="1v2")
     with RobotEmulator(world, SimParams(), EmulatorFaults(), time_scale=1000.0, bridge="ros1") as emu:
         args = ros_args(emu, tmp_path / "run", train_episodes=2, algo="random")
         args = [a for a in args if not a.startswith("backend=")] + ["backend=ros_nav2"]

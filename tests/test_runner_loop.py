@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 from hydra import compose, initialize_config_module
 
-from sim2real.apps.train import build_run
 from sim2real.experiment.config.schema import register_configs
+from sim2real.experiment.factory import build_run
 from sim2real.experiment.runner.progress import Progress
 from sim2real.experiment.runner.run import RunStopped, run_training
 from sim2real.robots.base import RobotUnavailable

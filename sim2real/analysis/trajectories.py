@@ -24,7 +24,8 @@ from sim2real.analysis.options import FigureSkipped, PlotOptions
 from sim2real.analysis.runs import Run
 from sim2real.analysis.style import algo_colour, algo_name, backend_name, backend_order, save_figure
 from sim2real.envs.gym_task import GYM_BACKEND
-from sim2real.world.build import World, make_world, world_params
+from sim2real.experiment.factory import build_backend_params, build_world
+from sim2real.world.build import World
 
 _PATH_OFFSET_M = 0.07
 
@@ -46,17 +47,14 @@ def greedy_path(run: Run) -> tuple[np.ndarray, float] | None:
 
 def world_of(run: Run) -> World:
     """The world of a run, rebuilt from its config."""
-    return make_world(*world_params(run.config["arena"], run.config["case"]))
+    return build_world(arena=run.config["arena"], case=run.config["case"])
 
 
 def oracle_path(run: Run, world: World) -> tuple[np.ndarray, float]:
     """Cell-centre path (start first, metres) and reward of the oracle for this run's world and LiDAR."""
     from sim2real.envs.oracle import solve_case
-    from sim2real.experiment.config.presets import build_params
-    from sim2real.sensing.lidar import LidarSpec
 
-    lidar = build_params(LidarSpec, run.config["backend"].get("lidar", {}), "backend.lidar")
-    result = solve_case(world, lidar)
+    result = solve_case(world, build_backend_params(run.config["backend"]).lidar)
     return np.array([world.grid.centre(cell) for cell in result.path]), float(result.reward)
 
 

@@ -25,11 +25,11 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from sim2real.apps.train import CONFIG_ERROR_EXIT, ROBOT_UNAVAILABLE_EXIT, RunSetupError, run
-from sim2real.apps.train import _discard_run_dir as discard_setup_files
+from sim2real.apps.launch import CONFIG_ERROR_EXIT, ROBOT_UNAVAILABLE_EXIT, launch
 from sim2real.experiment.config.schema import TrainConfig, TransferSection, register_configs
+from sim2real.experiment.factory import RunSetupError
 from sim2real.experiment.runformat.layout import RunDir
-from sim2real.experiment.runner.rundir import RunDirInUse, recorded_run
+from sim2real.experiment.runner.rundir import RunDirInUse, discard_unrecorded, recorded_run
 from sim2real.experiment.runner.transfer import run_config
 from sim2real.robots.base import RobotUnavailable
 
@@ -84,7 +84,7 @@ def _discard(run_dir: Path) -> None:
         return
     for name in (".hydra/eval.yaml", f"{HydraConfig.get().job.name}.log"):
         (run_dir / name).unlink(missing_ok=True)
-    discard_setup_files(run_dir)
+    discard_unrecorded(run_dir)
 
 
 @hydra.main(version_base="1.3", config_path="pkg://sim2real.conf", config_name="eval")
@@ -98,7 +98,7 @@ def _hydra_main(cfg: DictConfig) -> None:
         if config_yaml.is_file():  # Hydra's composed eval config, kept beside the run's config
             os.replace(config_yaml, config_yaml.with_name("eval.yaml"))
         OmegaConf.save(merged, config_yaml, resolve=True)
-        code = run(merged, run_dir, resume=False)
+        code = launch(merged, run_dir, resume=False, program="sim2real-eval")
     except (RunDirInUse, RunExists, CannotResume) as err:  # another run's dir: touch nothing
         _fail(str(err), "refused")
     except RunSetupError as err:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import copy
 import logging
-from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -20,13 +19,10 @@ from sim2real.envs.oracle import (
     solve_visibility,
     visibility_map,
 )
-from sim2real.experiment.config.presets import build_params, preset
 from sim2real.robots.base import Backend, MoveOutcome
-from sim2real.robots.factory import make_backend
 from sim2real.sensing.detection import Detection, DetectionParams, detect_enemies
 from sim2real.world.arena import ArenaError
-from sim2real.world.build import ArenaParams, World, make_world, world_params
-from sim2real.world.case import Case
+from sim2real.world.build import World
 from sim2real.world.grid import MOVE_NAMES, MOVES
 
 PAD = -1.0  #: value of an empty enemy slot in the observation
@@ -66,24 +62,20 @@ class ArenaEnv(gym.Env):
 
     def __init__(
         self,
-        case: str | Mapping[str, Any] | Case = "1v2",
-        arena: str | Mapping[str, Any] | ArenaParams = "icra2019",
-        backend: str | Mapping[str, Any] = "sim",
-        detection: str | Mapping[str, Any] | DetectionParams = "default",
+        *,
+        world: World,
+        backend: Backend,
+        backend_params: Any,
+        detection: DetectionParams,
         detection_slots: int = 3,
-        episode_length: int | None = None,
-        backend_instance: Backend | None = None,
     ) -> None:
-        arena_params, case_params = world_params(arena, case)
-        if episode_length is not None:
-            case_params = build_params(Case, {**vars(case_params), "episode_length": episode_length}, "case")
-        self.world: World = make_world(arena_params, case_params)
-        values = preset("detection", detection) if isinstance(detection, str) else detection
-        self.detection_params = build_params(DetectionParams, values, "detection")
-        backend_values = preset("backend", backend) if isinstance(backend, str) else backend
-        self.backend, self.backend_params = make_backend(
-            backend_values, self.world, self.detection_params, backend_instance
-        )
+        """The env over ``world`` driven through ``backend`` (built from ``backend_params``: ``SimParams`` or
+        ``RosParams``, whose ``lidar`` the detector uses). From presets or config values:
+        :func:`sim2real.experiment.factory.build_arena_env` (``gym.make("sim2real/Arena-v0", ...)``)."""
+        case_params = world.case
+        self.world = world
+        self.detection_params = detection
+        self.backend, self.backend_params = backend, backend_params
         self.lidar = self.backend_params.lidar
         self.nominal_oracle = self._solve_oracle()
         field = getattr(self.backend, "field", None)

@@ -99,12 +99,12 @@ class SimBackend:
 
     def __init__(
         self,
+        *,
         arena: Arena,
         grid: Grid,
         enemy_boxes: list[np.ndarray],
         params: SimParams,
         min_points: int = 3,
-        *,
         start_xy: tuple[float, float] | None = None,
     ) -> None:
         self.arena = arena

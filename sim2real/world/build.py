@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 from sim2real.world.arena import Arena, ArenaError, arena_from_spec, in_field_frame
 from sim2real.world.case import Case, check_case_in_arena
@@ -110,12 +108,3 @@ def make_world(arena_params: ArenaParams, case: Case) -> World:
             "(arena.grid_origin, arena.grid_shape and arena.grid_slack place the grid)"
         )
     return World(arena, case, grid, robot_size, enemy_size)
-
-
-def world_params(arena: str | Mapping[str, Any] | ArenaParams, case: str | Mapping[str, Any] | Case):
-    """Resolve preset names or mappings into (ArenaParams, Case)."""
-    from sim2real.experiment.config.presets import build_params, preset
-
-    arena_values = preset("arena", arena) if isinstance(arena, str) else arena
-    case_values = preset("case", case) if isinstance(case, str) else case
-    return build_params(ArenaParams, arena_values, "arena"), build_params(Case, case_values, "case")

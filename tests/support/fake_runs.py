@@ -16,11 +16,11 @@ import numpy as np
 import yaml
 
 from sim2real.experiment.config.presets import build_params, preset
+from sim2real.experiment.factory import build_world
 from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS, episode_row
 from sim2real.experiment.runformat.layout import RunDir
 from sim2real.experiment.runformat.tables import CsvTable
 from sim2real.sensing.lidar import LidarSpec
-from sim2real.world.build import make_world, world_params
 
 
 @dataclass(frozen=True)
@@ -88,7 +88,7 @@ def fake_overrides(spec: FakeRunSpec) -> list[str]:
 def _oracle_and_world(config: dict):
     from sim2real.envs.oracle import solve_visibility, visibility_map
 
-    world = make_world(*world_params(config["arena"], config["case"]))
+    world = build_world(arena=config["arena"], case=config["case"])
     visible = visibility_map(world, build_params(LidarSpec, config["backend"]["lidar"], "backend.lidar"))
     return solve_visibility(world, visible), world, visible
 

@@ -21,9 +21,8 @@ from collections.abc import Sequence
 from sim2real.apps.emulator.faults import EmulatorFaults
 from sim2real.apps.emulator.server import BRIDGES, LOOPBACK, RobotEmulator
 from sim2real.core.errors import ConfigError
-from sim2real.experiment.config.presets import build_params, preset
+from sim2real.experiment.factory import build_backend_params, build_world
 from sim2real.robots.sim import SimParams
-from sim2real.world.build import make_world, world_params
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -82,9 +81,12 @@ def faults_from_args(args: argparse.Namespace) -> EmulatorFaults:
 
 def emulator_from_args(args: argparse.Namespace) -> RobotEmulator:
     """Build (not start) the emulator an argument list describes. Raises ValueError/ConfigError on bad values."""
-    arena_params, case = world_params(args.arena, args.case)
-    world = make_world(arena_params, case)
-    sim_params = build_params(SimParams, preset("backend", args.robot), "backend")
+    world = build_world(arena=args.arena, case=args.case)
+    sim_params = build_backend_params(args.robot)
+    if not isinstance(sim_params, SimParams):
+        raise ConfigError(
+            f"--robot {args.robot}: the emulator plays a simulated robot, not a {sim_params.kind} backend"
+        )
     return RobotEmulator(
         world,
         sim_params,

@@ -44,7 +44,9 @@ class EmulatedRobot:
         boxes = world.case.enemy_boxes(world.enemy_size)
         self.world = world
         self.params = params
-        self.sim = SimBackend(world.arena, world.grid, boxes, params, min_points)
+        self.sim = SimBackend(
+            arena=world.arena, grid=world.grid, enemy_boxes=boxes, params=params, min_points=min_points
+        )
         self.sim.reset(world.case.start_pose, seed=seed)
         self.rng = np.random.default_rng(seed + 1)
 

@@ -8,6 +8,7 @@ lock, ``<run dir>/.run.lock`` names the holder (pid, host, start time, command) 
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import socket
@@ -19,7 +20,7 @@ from pathlib import Path
 
 from filelock import FileLock, Timeout
 
-from sim2real.experiment.runformat.layout import RunDir
+from sim2real.experiment.runformat.layout import SETUP_FILES, RunDir
 from sim2real.experiment.runformat.tables import finished_rows
 
 
@@ -72,3 +73,15 @@ def recorded_run(run_dir: Path) -> str:
     if rows := finished_rows(episodes):
         return f"{rows} finished episode(s) in {episodes.name}"
     return ""
+
+
+def discard_unrecorded(run_dir: Path) -> None:
+    """Remove what a fresh run wrote before it recorded anything (a config error, a robot unavailable before the
+    first episode finished). Only the files such a run writes are removed, and only while it recorded nothing."""
+    if recorded_run(run_dir):
+        return
+    for name in SETUP_FILES:
+        (run_dir / name).unlink(missing_ok=True)
+    for folder in (RunDir(run_dir).config_yaml.parent, run_dir):
+        with contextlib.suppress(OSError):  # something else is in it: leave it
+            folder.rmdir()
