@@ -2,7 +2,6 @@
 # Schema: sim2real.experiment.config.schema.EvalAppConfig; the run's own algo, arena, case and detection are used.
 defaults:
   - eval_schema
-  - optional backend_schema@backend: ${backend}
   - backend: twin
   - gap: null            # gap=none|mild|strong: the reality gap of a simulated backend (backend.gap.*)
   - override hydra/help: sim2real_eval

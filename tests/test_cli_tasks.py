@@ -24,9 +24,9 @@ def compose_train(overrides: list[str]):
 @pytest.mark.parametrize("option", packaged_options("task"))
 def test_every_task_option_validates_and_builds_its_env(option):
     cfg = compose_train([f"task={option}"])
-    task = validate(cfg).task
-    assert isinstance(task, TaskParams) and task.name == option
-    env = build_env(cfg, task)
+    sections = validate(cfg)
+    assert isinstance(sections.task, TaskParams) and sections.task.name == option
+    env = build_env(sections)
     obs, _ = env.reset(seed=0)
     assert env.observation_space.contains(obs)
     env.close()

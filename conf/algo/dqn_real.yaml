@@ -3,6 +3,4 @@ defaults:
   - dqn
   - _self_
 
-name: dqn
-train_episodes: 400           # the default of train.episodes for this algorithm
 hidden_sizes: [16, 16]

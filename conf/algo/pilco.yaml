@@ -1,5 +1,9 @@
 # Deep PILCO (Gal et al. 2016 with the changes of Gamboa Higuera et al. 2018). Every value is overridable as
 # algo.<key>=...; the schema and its checks are sim2real/agents/pilco/params.py (PilcoParams).
+defaults:
+  - /schema/algo/pilco@_here_
+  - _self_
+
 name: pilco
 train_episodes: 30            # the default of train.episodes for this algorithm
 random_episodes: 2            # episodes of uniformly random moves before the first model fit

@@ -1,3 +1,6 @@
-# Uniformly random moves: the floor every learner must beat.
+# Uniformly random moves: the floor every learner must beat (sim2real.agents.random_agent.RandomParams).
+defaults:
+  - /schema/algo/random@_here_
+  - _self_
+
 name: random
-train_episodes: 400           # the default of train.episodes for this algorithm

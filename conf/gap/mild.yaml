@@ -5,9 +5,6 @@ name: mild
 obstacle_shift_m: 0.05        # m, std per obstacle along x and y
 obstacle_rotation_deg: 2.0    # deg, std per obstacle
 field_scale: 0.005            # std of the relative scale error (0.5 %)
-extra_boxes: 0                # obstacles the map does not know
-missing_obstacles: 0          # map obstacles that are not there
-map_yaml: null
 lidar_offset_m: 0.01          # m, std of the mount position error
 lidar_yaw_deg: 0.3            # deg, std of the mount yaw error
 range_bias_m: 0.01            # m, std of the fixed range offset

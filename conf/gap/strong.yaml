@@ -7,7 +7,6 @@ obstacle_rotation_deg: 5.0
 field_scale: 0.01
 extra_boxes: 2
 missing_obstacles: 1
-map_yaml: null
 lidar_offset_m: 0.03
 lidar_yaw_deg: 1.0
 range_bias_m: 0.03

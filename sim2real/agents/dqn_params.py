@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from sim2real.core.checks import at_least, non_negative, positive, require, within
+
 
 @dataclass
 class DQNParams:
@@ -30,22 +32,17 @@ class DQNParams:
     huber_loss_delta: float | None = None  #: None = MSE TD loss
 
     def __post_init__(self) -> None:
-        if self.name != "dqn":
-            raise ValueError(f"algo.name = {self.name!r} must be 'dqn' for these parameters")
-        if self.train_episodes < 1:
-            raise ValueError(f"algo.train_episodes = {self.train_episodes} must be at least 1")
-        if not self.hidden_sizes or min(self.hidden_sizes) < 1:
-            raise ValueError(f"algo.hidden_sizes = {list(self.hidden_sizes)} must be positive layer widths")
+        require(self.name == "dqn", f"algo.name = {self.name!r} must be 'dqn' for these parameters")
+        at_least("algo.train_episodes", self.train_episodes, 1)
+        require(
+            bool(self.hidden_sizes) and min(self.hidden_sizes) >= 1,
+            f"algo.hidden_sizes = {list(self.hidden_sizes)} must be positive layer widths",
+        )
         for key in ("eps_train", "eps_test", "gamma"):
-            if not 0.0 <= getattr(self, key) <= 1.0:
-                raise ValueError(f"algo.{key} = {getattr(self, key)} must lie in [0, 1]")
-        if self.lr <= 0:
-            raise ValueError(f"algo.lr = {self.lr} must be positive")
+            within(f"algo.{key}", getattr(self, key), 0.0, 1.0)
+        positive("algo.lr", self.lr)
         for key in ("buffer_size", "batch_size", "learning_starts"):
-            if getattr(self, key) < 1:
-                raise ValueError(f"algo.{key} = {getattr(self, key)} must be at least 1")
+            at_least(f"algo.{key}", getattr(self, key), 1)
         for key in ("updates_per_step", "target_update_freq"):
-            if getattr(self, key) < 0:
-                raise ValueError(f"algo.{key} = {getattr(self, key)} must not be negative")
-        if self.huber_loss_delta is not None and self.huber_loss_delta <= 0:
-            raise ValueError(f"algo.huber_loss_delta = {self.huber_loss_delta} must be positive or null")
+            non_negative(f"algo.{key}", getattr(self, key))
+        positive("algo.huber_loss_delta", self.huber_loss_delta, optional=True)

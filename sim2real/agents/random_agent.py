@@ -8,6 +8,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from sim2real.core.checks import at_least, require
+
 
 @dataclass
 class RandomParams:
@@ -18,10 +20,8 @@ class RandomParams:
     train_episodes: int = 400
 
     def __post_init__(self) -> None:
-        if self.name != "random":
-            raise ValueError(f"algo.name = {self.name!r} must be 'random' for these parameters")
-        if self.train_episodes < 1:
-            raise ValueError(f"algo.train_episodes = {self.train_episodes} must be at least 1")
+        require(self.name == "random", f"algo.name = {self.name!r} must be 'random' for these parameters")
+        at_least("algo.train_episodes", self.train_episodes, 1)
 
 
 class RandomAgent:

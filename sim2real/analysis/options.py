@@ -8,6 +8,7 @@ from pathlib import Path
 from sim2real.analysis.measures import TIME_AXES
 from sim2real.analysis.stats import CI_METHODS
 from sim2real.analysis.style import FORMATS
+from sim2real.core.checks import at_least, one_of, require, within
 
 #: Algorithms drawn with a rolling mean as well (noisy, model-free learners; the paper smooths DQL only).
 ROLLING_ALGOS = frozenset({"dqn", "random"})
@@ -38,16 +39,14 @@ class PlotOptions:
     threshold: float = 1.0
 
     def __post_init__(self) -> None:
-        if not self.formats or any(f not in FORMATS for f in self.formats):
-            raise ValueError(f"formats = {list(self.formats)} must be a non-empty subset of {list(FORMATS)}")
-        if self.window < 1:
-            raise ValueError(f"window = {self.window} must be at least 1 episode")
-        if self.ci not in CI_METHODS:
-            raise ValueError(f"ci = {self.ci!r} must be one of {list(CI_METHODS)}")
-        if self.time_axis not in TIME_AXES:
-            raise ValueError(f"time_axis = {self.time_axis!r} must be one of {list(TIME_AXES)}")
-        if not 0 < self.threshold <= 1:
-            raise ValueError(f"threshold = {self.threshold} must be a fraction of the optimum in (0, 1]")
+        require(
+            bool(self.formats) and all(f in FORMATS for f in self.formats),
+            f"formats = {list(self.formats)} must be a non-empty subset of {list(FORMATS)}",
+        )
+        at_least("window", self.window, 1)
+        one_of("ci", self.ci, CI_METHODS)
+        one_of("time_axis", self.time_axis, TIME_AXES)
+        within("threshold", self.threshold, 0.0, 1.0, open_low=True)
 
     @property
     def time_label(self) -> str:

@@ -10,7 +10,6 @@ from __future__ import annotations
 import importlib
 import itertools
 import logging
-import math
 import re
 import warnings
 from collections.abc import Callable
@@ -20,6 +19,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium.utils.env_checker import check_env
+
+from sim2real.core.checks import at_least, non_negative, require
 
 ARENA = "arena"
 #: the CSV ``backend`` column of a Gymnasium task (its ``case`` column holds the task's name)
@@ -57,18 +58,12 @@ class TaskParams:
     discrete_actions: int | None = None
 
     def __post_init__(self) -> None:
-        if not self.name:
-            raise ValueError("task.name must not be empty")
+        require(bool(self.name), "task.name must not be empty")
         if self.env_id is None:
             return
-        if self.episode_length is not None and not self.episode_length >= 1:
-            raise ValueError(f"task.episode_length = {self.episode_length} must be at least 1 or null")
-        if not (math.isfinite(self.step_s) and self.step_s >= 0):
-            raise ValueError(f"task.step_s = {self.step_s} must be a finite number of seconds >= 0")
-        if self.optimal_return is not None and not math.isfinite(self.optimal_return):
-            raise ValueError(f"task.optimal_return = {self.optimal_return} must be finite or null")
-        if self.discrete_actions is not None and not self.discrete_actions >= 2:
-            raise ValueError(f"task.discrete_actions = {self.discrete_actions} must be at least 2 or null")
+        at_least("task.episode_length", self.episode_length, 1, optional=True)
+        non_negative("task.step_s", self.step_s)
+        at_least("task.discrete_actions", self.discrete_actions, 2, optional=True)
         try:
             gym.spec(self.env_id)
         except gym.error.Error as err:

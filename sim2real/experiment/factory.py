@@ -26,7 +26,7 @@ from sim2real.core.errors import ConfigError
 from sim2real.envs.arena_env import ArenaEnv
 from sim2real.envs.gym_task import TaskParams, load_model_task, make_task_env, run_labels
 from sim2real.experiment.config.presets import build_params, preset
-from sim2real.experiment.config.schema import EvalSection, OutputSection, TrainSection, TransferSection
+from sim2real.experiment.config.schema import EvalSection, OutputSection, TrainConfig, TrainSection, TransferSection
 from sim2real.experiment.runformat.layout import RunDir
 from sim2real.robots.base import Backend
 from sim2real.robots.sim import SimBackend, SimParams
@@ -37,8 +37,6 @@ from sim2real.world.case import Case
 
 log = logging.getLogger("sim2real.train")
 
-#: seeds go to numpy's legacy generator and tianshou's replay buffer, which take 32-bit seeds
-MAX_SEED = 2**32 - 1
 #: the errors a bad config value raises while it is being turned into objects
 _BAD_VALUE = (ConfigError, ArenaError, OmegaConfBaseException, ValueError)
 
@@ -154,14 +152,32 @@ def build_arena_env(
 
 @dataclass(frozen=True)
 class RunSections:
-    """Every section of a run's config, validated and typed."""
+    """A run's config, validated and typed: ``config`` (every typed section of :class:`TrainConfig`: train, eval,
+    output, task, transfer, arena, case, detection; ``backend`` and ``algo`` as plain values) and ``algo``, the
+    algorithm's params dataclass (:mod:`sim2real.agents.registry`)."""
 
-    train: TrainSection
-    eval: EvalSection
-    output: OutputSection
-    task: TaskParams
-    transfer: TransferSection
-    algo: Any  #: the algorithm's params dataclass (``sim2real.agents.registry``)
+    config: TrainConfig
+    algo: Any
+
+    @property
+    def train(self) -> TrainSection:
+        return self.config.train
+
+    @property
+    def eval(self) -> EvalSection:
+        return self.config.eval
+
+    @property
+    def output(self) -> OutputSection:
+        return self.config.output
+
+    @property
+    def task(self) -> TaskParams:
+        return self.config.task
+
+    @property
+    def transfer(self) -> TransferSection:
+        return self.config.transfer
 
 
 def _container(node: Any) -> dict[str, Any]:
@@ -194,7 +210,8 @@ def _check_mandatory(cfg: DictConfig) -> None:
 
 
 def validate(cfg: DictConfig) -> RunSections:
-    """Build every parameter object once (types, unknown keys, ranges) and return the typed sections.
+    """Build every parameter object once (types, unknown keys, non-finite numbers, ranges, the run's own checks
+    in :class:`TrainConfig`) and return the typed sections.
 
     Raises:
         RunSetupError: naming the offending key.
@@ -203,44 +220,29 @@ def validate(cfg: DictConfig) -> RunSections:
 
     try:
         _check_mandatory(cfg)
-        transfer = build_params(TransferSection, _container(cfg.get("transfer", {})), "transfer")
-        eval_section = build_params(EvalSection, _container(cfg.eval), "eval")
-        if transfer.mode == "zero_shot" and eval_section.episodes < 1:
+        values = {k: v for k, v in _container(cfg).items() if k != "hydra"}
+        config = build_params(TrainConfig, values, "")
+        if config.transfer.mode == "zero_shot" and config.eval.episodes < 1:
             raise ConfigError("transfer.mode = zero_shot only tests the source's agent: eval.episodes must be >= 1")
-        if int(cfg.torch_threads) < 1:
-            raise ConfigError(f"torch_threads = {cfg.torch_threads} must be at least 1")
-        if not 0 <= int(cfg.seed) <= MAX_SEED:
-            raise ConfigError(f"seed = {cfg.seed} must lie in 0..{MAX_SEED} (numpy and tianshou take 32-bit seeds)")
-        algo = _container(cfg.algo)
-        return RunSections(
-            train=build_params(TrainSection, _container(cfg.train), "train"),
-            eval=eval_section,
-            output=build_params(OutputSection, _container(cfg.output), "output"),
-            task=build_params(TaskParams, _container(cfg.task), "task"),
-            transfer=transfer,
-            algo=build_params(params_class(str(algo.get("name"))), algo, "algo"),
-        )
+        algo = dict(config.algo)
+        return RunSections(config=config, algo=build_params(params_class(str(algo.get("name"))), algo, "algo"))
     except KeyError as err:
         raise RunSetupError(str(err.args[0])) from err
     except _BAD_VALUE as err:
         raise RunSetupError(str(err)) from err
 
 
-def build_env(cfg: DictConfig, task: TaskParams | None = None) -> gym.Env:
-    """The env of the config: a Gymnasium task's env, else the arena's (arena, case, backend, detection)."""
-    task = task or build_params(TaskParams, _container(cfg.task), "task")
-    if not task.is_arena:
+def build_env(run: DictConfig | RunSections) -> gym.Env:
+    """The env of a run: a Gymnasium task's env, else the arena's (arena, case, backend, detection)."""
+    sections = run if isinstance(run, RunSections) else validate(run)
+    config = sections.config
+    if not config.task.is_arena:
         try:
-            return make_task_env(task)
+            return make_task_env(config.task)
         except (TypeError, ValueError, gym.error.Error) as err:  # bad env_kwargs, a space it cannot discretise
-            raise RunSetupError(f"task={task.name}: {err}") from err
+            raise RunSetupError(f"task={config.task.name}: {err}") from err
     try:
-        return build_arena_env(
-            case=_container(cfg.case),
-            arena=_container(cfg.arena),
-            backend=_container(cfg.backend),
-            detection=_container(cfg.detection),
-        )
+        return build_arena_env(case=config.case, arena=config.arena, backend=config.backend, detection=config.detection)
     except _BAD_VALUE as err:
         raise RunSetupError(str(err)) from err
 
@@ -272,7 +274,7 @@ def build_run(cfg: DictConfig, run_dir: Path) -> BuiltRun:
     """
     sections = validate(cfg)
     task = sections.task
-    env = build_env(cfg, task)
+    env = build_env(sections)
     import torch  # heavy imports only once the config is known to be good
 
     from sim2real.experiment.runner.run import RunSpec

@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
+from sim2real.core.checks import at_least, non_negative, pair, require
+
 #: Fields that do not make a gap (labels, the seed, settings that only matter once something else is non-zero).
 _NOT_A_GAP = frozenset({"name", "seed", "extra_box_size_m", "clutter_beams", "map_offset"})
 
@@ -87,27 +89,21 @@ class GapParams:
     def __post_init__(self) -> None:
         limits = {"field_scale": 0.2, "dropout": 0.9, "nav_failure_prob": 1.0, "speed_error": 0.3}
         for f in fields(self):
-            value = getattr(self, f.name)
             if f.type not in ("float", "int") or f.name == "seed":
                 continue
-            key = f"backend.gap.{f.name}"
-            if not (isinstance(value, int | float) and math.isfinite(value)):
-                raise ValueError(f"{key} = {value} must be a finite number")
-            if not value >= 0:  # NaN-safe
-                raise ValueError(f"{key} = {value} must not be negative")
-            if f.name in limits and not value <= limits[f.name]:
-                raise ValueError(f"{key} = {value} must not exceed {limits[f.name]}")
-        if not self.clutter_beams >= 2:
-            raise ValueError(f"backend.gap.clutter_beams = {self.clutter_beams} must be at least 2")
+            key, value = f"backend.gap.{f.name}", getattr(self, f.name)
+            require(isinstance(value, int | float) and math.isfinite(value), f"{key} = {value} must be a finite number")
+            non_negative(key, value)
+            if f.name in limits:
+                require(value <= limits[f.name], f"{key} = {value} must not exceed {limits[f.name]}")
+        at_least("backend.gap.clutter_beams", self.clutter_beams, 2)
         low_high = [float(v) for v in self.extra_box_size_m]
-        if len(low_high) != 2 or not (0 < low_high[0] <= low_high[1] < 3):
-            raise ValueError(
-                f"backend.gap.extra_box_size_m = {list(self.extra_box_size_m)} must be [smallest, largest] side "
-                "in metres with 0 < smallest <= largest < 3"
-            )
-        offset = None if self.map_offset is None else [float(v) for v in self.map_offset]
-        if offset is not None and (len(offset) != 2 or not all(math.isfinite(v) for v in offset)):
-            raise ValueError(f"backend.gap.map_offset = {offset} must be null or [x, y] in metres, both finite")
+        require(
+            len(low_high) == 2 and 0 < low_high[0] <= low_high[1] < 3,
+            f"backend.gap.extra_box_size_m = {list(self.extra_box_size_m)} must be [smallest, largest] side "
+            "in metres with 0 < smallest <= largest < 3",
+        )
+        pair("backend.gap.map_offset", self.map_offset, "null or [x, y] in metres", optional=True)
 
     @property
     def active(self) -> bool:

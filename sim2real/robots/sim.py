@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sim2real.core.checks import non_negative, positive, within
 from sim2real.core.types import Pose2D
 from sim2real.robots.base import MoveOutcome, Outcome
 from sim2real.robots.gap import draw_field
@@ -67,24 +68,13 @@ class SimParams:
     gap: GapParams = field(default_factory=GapParams)
 
     def __post_init__(self) -> None:
-        if self.real_time_factor <= 0:
-            raise ValueError(f"backend.real_time_factor = {self.real_time_factor} must be positive")
-        if not 0 <= self.nav_failure_prob <= 1:
-            raise ValueError(f"backend.nav_failure_prob = {self.nav_failure_prob} must lie in [0, 1]")
-        if self.speed_mps <= 0:
-            raise ValueError(f"backend.speed_mps = {self.speed_mps} must be positive")
-        for key in (
-            "localisation_noise",
-            "localisation_yaw_noise",
-            "stop_noise",
-            "planning_s",
-            "settle_s",
-            "time_jitter",
-        ):
-            if getattr(self, key) < 0:
-                raise ValueError(f"backend.{key} = {getattr(self, key)} must not be negative")
-        if self.refused_move_s is not None and not self.refused_move_s >= 0:
-            raise ValueError(f"backend.refused_move_s = {self.refused_move_s} must be null or not negative")
+        positive("backend.real_time_factor", self.real_time_factor)
+        within("backend.nav_failure_prob", self.nav_failure_prob, 0.0, 1.0)
+        positive("backend.speed_mps", self.speed_mps)
+        for key in ("localisation_noise", "localisation_yaw_noise", "stop_noise", "planning_s", "settle_s"):
+            non_negative(f"backend.{key}", getattr(self, key))
+        non_negative("backend.time_jitter", self.time_jitter)
+        non_negative("backend.refused_move_s", self.refused_move_s, optional=True)
 
 
 #: Second entropy word of the per-episode generator of the gap's per-scan and per-move draws.

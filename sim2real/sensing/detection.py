@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sim2real.core.checks import at_least, non_negative
 from sim2real.core.types import Pose2D, Scan
 from sim2real.sensing.lidar import LidarSpec
 from sim2real.world.arena import Arena
@@ -52,18 +53,9 @@ class DetectionParams:
     merge_distance: float = 0.45
 
     def __post_init__(self) -> None:
-        for key in (
-            "gap_base",
-            "gap_factor",
-            "radius_factor",
-            "max_radius",
-            "obstacle_margin",
-            "wall_margin",
-        ):
-            if getattr(self, key) < 0:
-                raise ValueError(f"detection.{key} = {getattr(self, key)} must not be negative")
-        if self.min_points < 2:
-            raise ValueError(f"detection.min_points = {self.min_points} must be at least 2")
+        for key in ("gap_base", "gap_factor", "radius_factor", "max_radius", "obstacle_margin", "wall_margin"):
+            non_negative(f"detection.{key}", getattr(self, key))
+        at_least("detection.min_points", self.min_points, 2)
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim2real.core.checks import at_least, non_negative, require, within
 from sim2real.core.types import Pose2D, Scan
 from sim2real.world.geometry import Boxes
 
@@ -37,17 +38,15 @@ class LidarSpec:
     mount_yaw: float = 1.5707963267948966
 
     def __post_init__(self) -> None:
-        checks = {
-            "beams": self.beams >= 3,
-            "fov_deg": 0 < self.fov_deg <= 360,
-            "range_min": self.range_min >= 0,
-            "range_max": self.range_max > self.range_min,
-            "range_noise": self.range_noise >= 0,
-            "dropout": 0 <= self.dropout < 1,
-        }
-        for key, ok in checks.items():
-            if not ok:
-                raise ValueError(f"backend.lidar.{key} = {getattr(self, key)} is out of range")
+        at_least("backend.lidar.beams", self.beams, 3)
+        within("backend.lidar.fov_deg", self.fov_deg, 0.0, 360.0, open_low=True)
+        non_negative("backend.lidar.range_min", self.range_min)
+        require(
+            self.range_max > self.range_min,
+            f"backend.lidar.range_max = {self.range_max} must exceed range_min = {self.range_min}",
+        )
+        non_negative("backend.lidar.range_noise", self.range_noise)
+        within("backend.lidar.dropout", self.dropout, 0.0, 1.0, open_high=True)
 
     @property
     def angle_increment(self) -> float:

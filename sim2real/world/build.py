@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from sim2real.core.checks import one_of, pair, positive, require, within
 from sim2real.world.arena import Arena, ArenaError, arena_from_spec, in_field_frame
 from sim2real.world.case import Case, check_case_in_arena
-from sim2real.world.grid import GRID_ALIGNS, Grid
+from sim2real.world.grid import Grid, GridAlign
 from sim2real.world.rosmap import load_ros_map
 
 
@@ -29,7 +30,7 @@ class ArenaParams:
     map_offset: list[float] | None = field(default_factory=lambda: [0.0, 0.0])
     grid_origin: list[float] | None = None
     grid_shape: list[int] | None = None
-    grid_align: str = "centre"
+    grid_align: GridAlign = GridAlign.centre
     grid_slack: float = 0.0
     robot_size: list[float] = field(default_factory=lambda: [0.60, 0.45])
     enemy_size: list[float] = field(default_factory=lambda: [0.60, 0.45])
@@ -37,22 +38,22 @@ class ArenaParams:
     zones: dict[str, list[float]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if not self.cell_size > 0:
-            raise ValueError(f"arena.cell_size = {self.cell_size} must be positive (metres)")
+        positive("arena.cell_size", self.cell_size)
         for key in ("robot_size", "enemy_size"):
             value = list(getattr(self, key))
-            if len(value) != 2 or not all(v > 0 for v in value):
-                raise ValueError(f"arena.{key} = {value} must be [length, width] in metres, both positive")
+            require(
+                len(value) == 2 and all(v > 0 for v in value),
+                f"arena.{key} = {value} must be [length, width] in metres, both positive",
+            )
         for key in ("map_offset", "grid_origin"):
-            value = getattr(self, key)
-            if value is not None and (len(value) != 2 or not all(abs(float(v)) < float("inf") for v in value)):
-                raise ValueError(f"arena.{key} = {list(value)} must be [x, y] in metres, both finite")
-        if self.grid_shape is not None and (len(self.grid_shape) != 2 or not all(n >= 1 for n in self.grid_shape)):
-            raise ValueError(f"arena.grid_shape = {list(self.grid_shape)} must be [n_rows, n_cols], both at least 1")
-        if self.grid_align not in GRID_ALIGNS:
-            raise ValueError(f"arena.grid_align = {self.grid_align!r} must be one of {list(GRID_ALIGNS)}")
-        if not 0 <= self.grid_slack < 1:
-            raise ValueError(f"arena.grid_slack = {self.grid_slack} must lie in [0, 1) (a fraction of a cell)")
+            pair(f"arena.{key}", getattr(self, key), "[x, y] in metres", optional=True)
+        shape = self.grid_shape
+        require(
+            shape is None or (len(shape) == 2 and all(n >= 1 for n in shape)),
+            f"arena.grid_shape = {None if shape is None else list(shape)} must be [n_rows, n_cols], both at least 1",
+        )
+        one_of("arena.grid_align", self.grid_align, GridAlign)
+        within("arena.grid_slack", self.grid_slack, 0.0, 1.0, open_high=True)
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sim2real.core.checks import at_least, pair, require
 from sim2real.core.types import Pose2D
 from sim2real.world.arena import Arena, ArenaError
 from sim2real.world.geometry import box_corners, convex_polygons_overlap
@@ -33,17 +34,15 @@ class Case:
     episode_length: int = 10
 
     def __post_init__(self) -> None:
-        if len(self.start) != 2:
-            raise ArenaError(f"case.start = {list(self.start)} must be [x, y] in metres")
+        pair("case.start", self.start, "[x, y] in metres", error=ArenaError)
         for i, enemy in enumerate(self.enemies):
-            if len(enemy) != 3:
-                raise ArenaError(f"case.enemies[{i}] = {list(enemy)} must be [x, y, yaw_deg]")
-        if not 0 <= self.target <= len(self.enemies):
-            raise ArenaError(
-                f"case.target = {self.target} must lie between 0 and the number of enemies ({len(self.enemies)})"
-            )
-        if self.episode_length < 1:
-            raise ArenaError(f"case.episode_length = {self.episode_length} must be at least 1")
+            require(len(enemy) == 3, f"case.enemies[{i}] = {list(enemy)} must be [x, y, yaw_deg]", error=ArenaError)
+        require(
+            0 <= self.target <= len(self.enemies),
+            f"case.target = {self.target} must lie between 0 and the number of enemies ({len(self.enemies)})",
+            error=ArenaError,
+        )
+        at_least("case.episode_length", self.episode_length, 1, error=ArenaError)
 
     @property
     def start_pose(self) -> Pose2D:

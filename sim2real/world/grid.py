@@ -12,10 +12,12 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from enum import StrEnum
 from functools import cached_property
 
 import numpy as np
 
+from sim2real.core.checks import one_of, positive, within
 from sim2real.world.arena import Arena, ArenaError
 from sim2real.world.geometry import box_corners, convex_polygons_overlap
 
@@ -26,8 +28,13 @@ MOVES: tuple[Cell, ...] = ((0, 1), (1, 0), (0, -1), (-1, 0))
 MOVE_NAMES: tuple[str, ...] = ("east", "north", "west", "south")
 #: Most cells a grid may have: set-up (free cells, the oracle's visibility map) costs about 0.1 ms per cell.
 MAX_CELLS = 100_000
-#: Where a grid without an explicit origin sits in the field.
-GRID_ALIGNS: tuple[str, ...] = ("centre", "lower_left")
+
+
+class GridAlign(StrEnum):
+    """``arena.grid_align``: where a grid without an explicit origin sits in the field."""
+
+    centre = "centre"
+    lower_left = "lower_left"
 
 
 @dataclass(frozen=True)
@@ -36,7 +43,7 @@ class Grid:
 
     ``extra_boxes`` are corner arrays (4, 2) of further obstacles, for example the enemy robots of a case.
     ``origin`` (map frame, metres) and ``cells`` (n_rows, n_cols) fix the grid's placement and size; None derives
-    them from the field (whole cells that fit, placed by ``align``: one of :data:`GRID_ALIGNS`). ``slack``: a field
+    them from the field (whole cells that fit, placed by ``align``: a :class:`GridAlign`). ``slack``: a field
     up to this fraction of a cell short of another whole cell still gets it (a map a pixel or two short).
     """
 
@@ -46,16 +53,13 @@ class Grid:
     extra_boxes: tuple[np.ndarray, ...] = ()
     origin: tuple[float, float] | None = None
     cells: tuple[int, int] | None = None
-    align: str = "centre"
+    align: GridAlign = GridAlign.centre
     slack: float = 0.0
 
     def __post_init__(self) -> None:
-        if not self.cell_size > 0:
-            raise ArenaError(f"arena.cell_size = {self.cell_size} must be positive (metres)")
-        if self.align not in GRID_ALIGNS:
-            raise ArenaError(f"arena.grid_align = {self.align!r} must be one of {list(GRID_ALIGNS)}")
-        if not 0 <= self.slack < 1:
-            raise ArenaError(f"arena.grid_slack = {self.slack} must lie in [0, 1) (a fraction of a cell)")
+        positive("arena.cell_size", self.cell_size, error=ArenaError)
+        one_of("arena.grid_align", self.align, GridAlign, error=ArenaError)
+        within("arena.grid_slack", self.slack, 0.0, 1.0, open_high=True, error=ArenaError)
         if self.n_rows < 1 or self.n_cols < 1:
             raise ArenaError(
                 f"arena.cell_size = {self.cell_size} m is larger than the {self.arena.width:g} x "

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from sim2real.core.checks import non_negative, within
+
 
 @dataclass
 class EmulatorFaults:
@@ -39,11 +41,7 @@ class EmulatorFaults:
     report_errors: bool = False
 
     def __post_init__(self) -> None:
-        if self.drop_after_goals < 0:
-            raise ValueError(f"faults.drop_after_goals = {self.drop_after_goals} must not be negative")
-        if not self.down_s >= 0:  # NaN-safe; inf is allowed (never comes back)
-            raise ValueError(f"faults.down_s = {self.down_s} must not be negative (inf: never comes back)")
-        if not 0 <= self.nan_fraction <= 1:
-            raise ValueError(f"faults.nan_fraction = {self.nan_fraction} must lie in [0, 1]")
-        if not 0 <= self.latency_s < float("inf"):
-            raise ValueError(f"faults.latency_s = {self.latency_s} must be a finite, non-negative number of seconds")
+        non_negative("faults.drop_after_goals", self.drop_after_goals)
+        non_negative("faults.down_s", self.down_s)  # inf is allowed: the bridge never comes back
+        within("faults.nan_fraction", self.nan_fraction, 0.0, 1.0)
+        within("faults.latency_s", self.latency_s, 0.0, float("inf"), open_high=True)

@@ -1,10 +1,9 @@
-"""Reading the packaged YAML presets (``conf/<group>/<name>.yaml``) into typed parameter objects.
-
-Hydra composes the same files for ``sim2real-train``; this module serves Python users (``gym.make``) and tests.
-"""
+"""Config values into typed parameter objects: the packaged presets (``conf/<group>/<name>.yaml``, composed as
+Hydra composes them for ``sim2real-train``) and the validation every params dataclass goes through."""
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import typing
@@ -13,7 +12,6 @@ from functools import cache
 from importlib.resources import files
 from typing import Any, TypeVar
 
-import yaml
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
@@ -26,19 +24,35 @@ T = TypeVar("T")
 ALLOW_INF: Mapping[str, bool] = {"allow_inf": True}
 
 
+#: the package a group's options compose into, where it is not the group itself (their ``# @package`` line)
+_PACKAGES = {"gap": "backend.gap"}
+
+
 def preset(group: str, name: str) -> dict[str, Any]:
-    """The plain contents of ``conf/<group>/<name>.yaml`` without its Hydra ``defaults`` list."""
-    resource = files("sim2real.conf").joinpath(group, f"{name}.yaml")
-    if not resource.is_file():
-        available = sorted(
-            p.name.removesuffix(".yaml")
-            for p in files("sim2real.conf").joinpath(group).iterdir()
-            if p.name.endswith(".yaml")
-        )
+    """The option ``conf/<group>/<name>.yaml`` as Hydra composes it, as plain values: its own keys over what its
+    defaults list brings (another option of the group, or its schema dataclass's defaults)."""
+    if not files("sim2real.conf").joinpath(group, f"{name}.yaml").is_file():
+        folder = files("sim2real.conf").joinpath(group)
+        available = sorted(p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name.endswith(".yaml"))
         raise ConfigError(f"there is no {group} preset {name!r}; available: {available}")
-    data = yaml.safe_load(resource.read_text()) or {}
-    data.pop("defaults", None)
-    return data
+    return copy.deepcopy(_composed_option(group, name))
+
+
+@cache
+def _composed_option(group: str, name: str) -> dict[str, Any]:
+    from hydra import compose, initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+
+    from sim2real.experiment.config.schema import register_configs
+
+    register_configs()
+    if GlobalHydra.instance().is_initialized():  # inside sim2real-train: compose with the app's search path
+        composed = compose(config_name=f"{group}/{name}")
+    else:
+        with initialize_config_module(version_base="1.3", config_module="sim2real.conf"):
+            composed = compose(config_name=f"{group}/{name}")
+    node = OmegaConf.select(composed, _PACKAGES.get(group, group))
+    return OmegaConf.to_container(node, resolve=False, enum_to_str=True)  # type: ignore[return-value]
 
 
 def build_params(cls: type[T], values: Mapping[str, Any] | Any, key: str) -> T:
@@ -47,6 +61,8 @@ def build_params(cls: type[T], values: Mapping[str, Any] | Any, key: str) -> T:
     Every float in ``values`` (nested dataclasses, lists and mappings included) must be finite before the
     dataclass's own range checks run; a field declared with ``metadata=ALLOW_INF`` may be +-inf, never NaN. A
     value left as ``???`` (OmegaConf's "must be given") is refused instead of falling back to the default.
+
+    ``key`` is where ``values`` sit in the run's config (``"algo"``, ``"backend.lidar"``; ``""`` for the root).
 
     Raises:
         ConfigError: naming ``key`` and the offending field (the full dotted key).
@@ -61,18 +77,24 @@ def build_params(cls: type[T], values: Mapping[str, Any] | Any, key: str) -> T:
         _check_finite(OmegaConf.to_container(merged, resolve=True), key, _inf_allowed(cls, key))
         return OmegaConf.to_object(merged)  # type: ignore[return-value]
     except OmegaConfBaseException as err:
-        raise ConfigError(f"{key}: {str(err).splitlines()[0]} (full key: {key}.{err.full_key})") from err
+        where = f"{key}: " if key else ""
+        raise ConfigError(f"{where}{str(err).splitlines()[0]} (full key: {_join(key, err.full_key)})") from err
     except ConfigError:
         raise
     except ValueError as err:
-        raise ConfigError(f"{key}: {err}") from err
+        raise ConfigError(f"{key}: {err}" if key else str(err)) from err
+
+
+def _join(key: str, name: object) -> str:
+    """The dotted key of ``name`` under ``key`` (``key`` empty: the root)."""
+    return f"{key}.{name}" if key else str(name)
 
 
 def _check_given(values: Any, key: str) -> None:
     """Refuse OmegaConf's mandatory marker ``???``: merged over a default it would silently keep the default."""
     if isinstance(values, Mapping):
         for name, value in values.items():
-            _check_given(value, f"{key}.{name}")
+            _check_given(value, _join(key, name))
     elif isinstance(values, list | tuple):
         for i, value in enumerate(values):
             _check_given(value, f"{key}[{i}]")
@@ -84,7 +106,7 @@ def _check_finite(values: Any, key: str, allowed: frozenset[str]) -> None:
     """Raise ConfigError naming the first NaN or infinite float in ``values`` (inf only where ``allowed``)."""
     if isinstance(values, Mapping):
         for name, value in values.items():
-            _check_finite(value, f"{key}.{name}", allowed)
+            _check_finite(value, _join(key, name), allowed)
     elif isinstance(values, list | tuple):
         for i, value in enumerate(values):
             _check_finite(value, f"{key}[{i}]", allowed)
@@ -103,8 +125,8 @@ def _inf_allowed(cls: type, key: str) -> frozenset[str]:
     allowed: set[str] = set()
     for f in dataclasses.fields(cls):
         if f.metadata.get("allow_inf"):
-            allowed.add(f"{key}.{f.name}")
+            allowed.add(_join(key, f.name))
         nested = hints.get(f.name)
         if isinstance(nested, type) and dataclasses.is_dataclass(nested):
-            allowed |= _inf_allowed(nested, f"{key}.{f.name}")
+            allowed |= _inf_allowed(nested, _join(key, f.name))
     return frozenset(allowed)

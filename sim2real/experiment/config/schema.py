@@ -2,12 +2,11 @@
 
 Composition validates every group against its dataclass (types, unknown keys), before a run starts:
 
-- ``arena``, ``case``, ``detection``: typed fields of the primary schema :class:`TrainConfig`.
-- ``algo`` and ``backend``: the primary defaults list merges ``algo_schema/<choice>`` and
-  ``backend_schema/<choice>`` under the chosen option (``optional algo_schema@algo: ${algo}``). Those schema
-  options are registered for every packaged option: the algo's parameter dataclass (by the option's ``name``,
-  :mod:`sim2real.agents.registry`), ``SimParams`` for ``kind: sim`` backends and ``RosParams`` for ``kind: ros``.
-  Options added with ``--config-dir`` are validated when the run starts, before anything is written.
+- ``arena``, ``case``, ``task`` and the run's own sections: typed fields of the primary schema :class:`TrainConfig`.
+- ``algo``, ``backend`` and ``detection``: each option's defaults list starts from its schema, registered under
+  ``schema/<group>/<name>`` (the algorithm's params dataclass from :mod:`sim2real.agents.registry`, ``SimParams``,
+  ``RosParams``, ``DetectionParams``), or from another option that does. An option added with ``--config-dir``
+  that names no schema is validated when the run starts, before anything is written.
 
 Range checks (negative lr, epsilon outside [0, 1], zero episodes) live in each dataclass's ``__post_init__``; the
 CLI runs them by building every parameter object before anything is written.
@@ -15,17 +14,18 @@ CLI runs them by building every parameter object before anything is written.
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass, field
+from enum import StrEnum
 from importlib.resources import files
 from typing import Any
 
-import yaml
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, OmegaConf
 
-from sim2real.agents.registry import params_class
+from sim2real.agents.registry import ALGORITHMS, params_class
+from sim2real.core.checks import at_least, non_negative, one_of, require
 from sim2real.envs.gym_task import TaskParams, run_labels
+from sim2real.robots.ros.params import RosParams
 from sim2real.robots.sim import SimParams
 from sim2real.sensing.detection import DetectionParams
 from sim2real.world.build import ArenaParams
@@ -39,8 +39,7 @@ class TrainSection:
     episodes: int = 400  #: training episodes; the config defaults it to ``algo.train_episodes``
 
     def __post_init__(self) -> None:
-        if self.episodes < 1:
-            raise ValueError(f"train.episodes = {self.episodes} must be at least 1")
+        at_least("train.episodes", self.episodes, 1)
 
 
 @dataclass
@@ -50,8 +49,7 @@ class EvalSection:
     episodes: int = 10  #: one-episode tests of the final greedy policy (the paper ran ten); 0 skips the phase
 
     def __post_init__(self) -> None:
-        if self.episodes < 0:
-            raise ValueError(f"eval.episodes = {self.episodes} must not be negative")
+        non_negative("eval.episodes", self.episodes)
 
 
 @dataclass
@@ -62,12 +60,15 @@ class OutputSection:
     log_every: int = 10  #: plain progress lines every N episodes when no bar is shown (0: none)
 
     def __post_init__(self) -> None:
-        if self.log_every < 0:
-            raise ValueError(f"output.log_every = {self.log_every} must not be negative")
+        non_negative("output.log_every", self.log_every)
 
 
-#: ``transfer.mode``: learn from scratch, continue a trained run's agent, or only test it.
-TRANSFER_MODES = ("none", "finetune", "zero_shot")
+class TransferMode(StrEnum):
+    """``transfer.mode``: learn from scratch, continue a trained run's agent, or only test it."""
+
+    none = "none"
+    finetune = "finetune"
+    zero_shot = "zero_shot"
 
 
 @dataclass
@@ -80,19 +81,24 @@ class TransferSection:
     run's ``algo.name``, ``case.name`` and ``seed`` is taken, so a multirun can pair every job with its source).
     """
 
-    mode: str = "none"
+    mode: TransferMode = TransferMode.none
     source: str | None = None
 
     def __post_init__(self) -> None:
-        if self.mode not in TRANSFER_MODES:
-            raise ValueError(f"transfer.mode = {self.mode!r} must be one of {list(TRANSFER_MODES)}")
-        if self.mode != "none" and not self.source:
-            raise ValueError(f"transfer.mode = {self.mode} needs transfer.source=<run dir or folder of runs>")
-        if self.mode == "none" and self.source:
-            raise ValueError(
-                f"transfer.source = {self.source!r} is set but transfer.mode = none; "
-                "set transfer.mode=finetune or transfer.mode=zero_shot"
-            )
+        one_of("transfer.mode", self.mode, TransferMode)
+        require(
+            self.mode == "none" or bool(self.source),
+            f"transfer.mode = {self.mode} needs transfer.source=<run dir or folder of runs>",
+        )
+        require(
+            self.mode != "none" or not self.source,
+            f"transfer.source = {self.source!r} is set but transfer.mode = none; "
+            "set transfer.mode=finetune or transfer.mode=zero_shot",
+        )
+
+
+#: seeds go to numpy's legacy generator and tianshou's replay buffer, which take 32-bit seeds
+MAX_SEED = 2**32 - 1
 
 
 @dataclass
@@ -115,8 +121,11 @@ class TrainConfig:
     algo: Any = MISSING
 
     def __post_init__(self) -> None:
-        if self.torch_threads < 1:
-            raise ValueError(f"torch_threads = {self.torch_threads} must be at least 1")
+        at_least("torch_threads", self.torch_threads, 1)
+        require(
+            0 <= self.seed <= MAX_SEED,
+            f"seed = {self.seed} must lie in 0..{MAX_SEED} (numpy and tianshou take 32-bit seeds)",
+        )
 
 
 @dataclass
@@ -131,48 +140,10 @@ class EvalAppConfig:
     backend: Any = MISSING
 
 
-def _ros_params_class() -> type | None:
-    """RosParams when :mod:`sim2real.robots.ros.params` exists (it needs no ROS libraries), else None."""
-    try:
-        return importlib.import_module("sim2real.robots.ros.params").RosParams
-    except (ImportError, AttributeError):
-        return None
-
-
-def _option_value(group: str, option: str, key: str, depth: int = 0) -> Any:
-    """``key`` of the packaged option ``conf/<group>/<option>.yaml``, following its defaults list within the group."""
-    resource = files("sim2real.conf").joinpath(group, f"{option}.yaml")
-    data = yaml.safe_load(resource.read_text()) or {}
-    if key in data or depth > 8:
-        return data.get(key)
-    for parent in data.get("defaults", []):
-        if isinstance(parent, str) and files("sim2real.conf").joinpath(group, f"{parent}.yaml").is_file():
-            return _option_value(group, parent, key, depth + 1)
-    return None
-
-
 def packaged_options(group: str) -> list[str]:
     """Names of the packaged options of a config group (``conf/<group>/*.yaml``)."""
     folder = files("sim2real.conf").joinpath(group)
     return sorted(p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name.endswith(".yaml"))
-
-
-def algo_schemas() -> dict[str, type]:
-    """Packaged algo option -> its parameter dataclass (by the option's ``name``), where that module imports."""
-    schemas = {}
-    for option in packaged_options("algo"):
-        try:
-            schemas[option] = params_class(str(_option_value("algo", option, "name")))
-        except (ImportError, AttributeError, KeyError):
-            continue
-    return schemas
-
-
-def backend_schemas() -> dict[str, type]:
-    """Packaged backend option -> SimParams (``kind: sim``) or RosParams (``kind: ros``, once importable)."""
-    classes = {"sim": SimParams, "ros": _ros_params_class()}
-    kinds = {option: _option_value("backend", option, "kind") or "sim" for option in packaged_options("backend")}
-    return {option: classes[kind] for option, kind in kinds.items() if classes.get(kind) is not None}
 
 
 def run_name(algo: str, task: str, env_id: str | None, case: str, backend: str) -> str:
@@ -181,14 +152,20 @@ def run_name(algo: str, task: str, env_id: str | None, case: str, backend: str) 
 
 
 def register_configs(store: ConfigStore | None = None) -> ConfigStore:
-    """Register the primary schema, the group schemas and the ``sim2real.run_name`` resolver (idempotent)."""
+    """Register the primary schemas, the option schemas and the ``sim2real.run_name`` resolver (idempotent).
+
+    Every packaged option names its schema in its own defaults list (``/schema/<group>/<name>@_here_``) or
+    inherits another option's (``defaults: [ros, _self_]``), so composition checks types and unknown keys of
+    every group and fills every key the option leaves out from its dataclass: the YAML holds only what differs.
+    """
     if not OmegaConf.has_resolver("sim2real.run_name"):
         OmegaConf.register_new_resolver("sim2real.run_name", run_name)
     cs = store or ConfigStore.instance()
     cs.store(name="train_schema", node=TrainConfig)
     cs.store(name="eval_schema", node=EvalAppConfig)
-    for option, cls in algo_schemas().items():
-        cs.store(group="algo_schema", name=option, node=cls)
-    for option, cls in backend_schemas().items():
-        cs.store(group="backend_schema", name=option, node=cls)
+    for name in ALGORITHMS:  # conf/algo/<option>.yaml: defaults: [/schema/algo/<name>@_here_, _self_]
+        cs.store(group="schema/algo", name=name, node=params_class(name))
+    cs.store(group="schema/backend", name="sim", node=SimParams)
+    cs.store(group="schema/backend", name="ros", node=RosParams)
+    cs.store(group="schema/detection", name="default", node=DetectionParams)
     return cs

@@ -7,12 +7,29 @@ is F + ``map_offset`` (RoboRTS' ICRA 2019 map: + (0.10, 0.10) m). Every pose the
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 
+from sim2real.core.checks import at_least, non_negative, one_of, positive, within
 from sim2real.sensing.lidar import LidarSpec
 
-#: navigation interfaces: ROS 1 move_base, ROS 1 RoboRTS global (+ local) planner actions, ROS 2 Nav2.
-NAVIGATION_INTERFACES: tuple[str, ...] = ("move_base", "roborts", "nav2")
-GOAL_YAW_MODES: tuple[str, ...] = ("fixed", "keep", "travel")
+
+class Navigation(StrEnum):
+    """``backend.navigation``: ROS 1 move_base, ROS 1 RoboRTS global (+ local) planner actions, ROS 2 Nav2."""
+
+    move_base = "move_base"
+    roborts = "roborts"
+    nav2 = "nav2"
+
+
+class GoalYaw(StrEnum):
+    """``backend.goal_yaw``: the goal's orientation: 0 (facing +x), the robot's current yaw, or the move's
+    direction."""
+
+    fixed = "fixed"
+    keep = "keep"
+    travel = "travel"
+
+
 POSE_TYPES: tuple[str, ...] = ("PoseWithCovarianceStamped", "PoseStamped")
 
 
@@ -73,7 +90,7 @@ class RosParams:
     name: str = "ros"
     host: str = "127.0.0.1"
     port: int = 9090
-    navigation: str = "move_base"
+    navigation: Navigation = Navigation.move_base
     action_name: str = "/move_base"
     action_type: str = "move_base_msgs/MoveBaseAction"
     goal_field: str = "target_pose"
@@ -85,7 +102,7 @@ class RosParams:
     scan_type: str = "sensor_msgs/LaserScan"
     map_frame: str = "map"
     map_offset: list[float] = field(default_factory=lambda: [0.10, 0.10])
-    goal_yaw: str = "fixed"
+    goal_yaw: GoalYaw = GoalYaw.fixed
     connect_timeout_s: float = 10.0
     goal_timeout_s: float = 60.0
     reset_timeout_s: float = 180.0
@@ -118,10 +135,8 @@ class RosParams:
     def _check_choices(self) -> None:
         if self.kind != "ros":
             raise ValueError(f"backend.kind = {self.kind!r} must be 'ros' for RosParams")
-        if self.navigation not in NAVIGATION_INTERFACES:
-            raise ValueError(f"backend.navigation = {self.navigation!r} must be one of {list(NAVIGATION_INTERFACES)}")
-        if self.goal_yaw not in GOAL_YAW_MODES:
-            raise ValueError(f"backend.goal_yaw = {self.goal_yaw!r} must be one of {list(GOAL_YAW_MODES)}")
+        one_of("backend.navigation", self.navigation, Navigation)
+        one_of("backend.goal_yaw", self.goal_yaw, GoalYaw)
         if not any(self.pose_type.endswith(f"/{name}") for name in POSE_TYPES):
             raise ValueError(
                 f"backend.pose_type = {self.pose_type!r} must be a geometry_msgs PoseWithCovarianceStamped or "
@@ -136,9 +151,8 @@ class RosParams:
             raise ValueError(f"backend.map_offset = {list(self.map_offset)} must be [dx, dy] in metres")
 
     def _check_numbers(self) -> None:
-        if not 0 < self.port < 65536:
-            raise ValueError(f"backend.port = {self.port} must lie in 1..65535")
-        positive = (
+        within("backend.port", self.port, 1, 65535)
+        positive_keys = (
             "connect_timeout_s",
             "goal_timeout_s",
             "reset_timeout_s",
@@ -149,14 +163,10 @@ class RosParams:
             "reconnect_max_s",
             "max_goal_distance_m",
         )
-        for key in positive:
-            if not getattr(self, key) > 0:
-                raise ValueError(f"backend.{key} = {getattr(self, key)} must be positive")
-        non_negative = ("goal_retries", "reset_retries", "settle_s", "pose_after_finish_s", "reconnect_budget_s")
-        for key in (*non_negative, "reset_tolerance_m"):
-            if getattr(self, key) < 0:
-                raise ValueError(f"backend.{key} = {getattr(self, key)} must not be negative")
-        if self.reconnect_factor < 1:
-            raise ValueError(f"backend.reconnect_factor = {self.reconnect_factor} must be at least 1")
-        if not 0 <= self.min_valid_ranges <= 1:
-            raise ValueError(f"backend.min_valid_ranges = {self.min_valid_ranges} must lie in [0, 1]")
+        for key in positive_keys:
+            positive(f"backend.{key}", getattr(self, key))
+        for key in ("goal_retries", "reset_retries", "settle_s", "pose_after_finish_s", "reconnect_budget_s"):
+            non_negative(f"backend.{key}", getattr(self, key))
+        non_negative("backend.reset_tolerance_m", self.reset_tolerance_m)
+        at_least("backend.reconnect_factor", self.reconnect_factor, 1)
+        within("backend.min_valid_ranges", self.min_valid_ranges, 0.0, 1.0)
