@@ -13,3 +13,15 @@ repos:
         entry: .venv/bin/python -m ruff format --check --force-exclude
         language: system
         types_or: [python, pyi]
+      - id: layers
+        name: import-linter (layers import only downward)
+        entry: .venv/bin/lint-imports
+        language: system
+        pass_filenames: false
+        types: [python]
+      - id: mypy
+        name: mypy
+        entry: .venv/bin/python -m mypy
+        language: system
+        pass_filenames: false
+        types: [python]

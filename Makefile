@@ -20,11 +20,15 @@ $(BIN)/.installed: pyproject.toml
 train: $(BIN)/.installed
 	$(BIN)/sim2real-train $(ARGS)
 
-test: $(BIN)/.installed
+# the README's test command: lint (ruff), the layer contract (import-linter), types (mypy), then the tests
+test: lint
 	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q $(ARGS)
 
 lint: $(BIN)/.installed
-	$(BIN)/ruff check . && $(BIN)/ruff format --check .
+	$(BIN)/python -m ruff check .
+	$(BIN)/python -m ruff format --check .
+	$(BIN)/lint-imports
+	$(BIN)/python -m mypy
 
 bench: $(BIN)/.installed
 	$(BIN)/python scripts/bench_sim.py

@@ -43,3 +43,14 @@ def train_cli(monkeypatch, tmp_path):
         return 0
 
     return run
+
+
+#: fixtures that run a whole sim2real-train (in this process or in a subprocess): their tests are end to end
+_END_TO_END_FIXTURES = {"run_train", "train_cli"}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark every test that runs the CLI end to end ``e2e`` (``pytest -m "not e2e"``: the quick inner loop)."""
+    for item in items:
+        if _END_TO_END_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.e2e)

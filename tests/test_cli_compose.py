@@ -1,7 +1,5 @@
 """Every packaged config option composes through Hydra, is typed by its schema and builds its objects."""
 
-import importlib.util
-
 import pytest
 from hydra import compose, initialize_config_module
 from omegaconf import OmegaConf
@@ -59,7 +57,7 @@ def test_every_backend_option_composes_typed(option):
     if cfg.backend.kind == "sim":
         assert OmegaConf.get_type(cfg.backend) is SimParams
         assert build_env(cfg).backend_params.name == option
-    elif importlib.util.find_spec("sim2real.robots.ros.params") is not None:
+    else:
         from sim2real.robots.ros.params import RosParams
 
         assert OmegaConf.get_type(cfg.backend) is RosParams

@@ -1,7 +1,6 @@
 """sim2real-train end to end in this process: every algorithm, case and backend, two training episodes."""
 
 import dataclasses
-import importlib.util
 
 import pandas as pd
 import pytest
@@ -24,10 +23,9 @@ FAST = {
 
 
 def available_algorithms() -> list[str]:
-    algos = ["random", "dqn"]
-    if importlib.util.find_spec("sim2real.agents.pilco.agent") is not None:
-        algos.append("pilco")
-    return algos
+    from sim2real.agents.registry import ALGORITHMS
+
+    return sorted(ALGORITHMS)
 
 
 def fast_overrides(algo: str) -> list[str]:

@@ -4,7 +4,6 @@ moves from the first step, so the drop comes at a known goal)."""
 
 from __future__ import annotations
 
-import importlib.util
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -17,13 +16,7 @@ from sim2real.experiment.factory import build_world
 from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS
 from sim2real.robots.sim import SimParams
 
-pytestmark = [
-    pytest.mark.timeout(240),
-    pytest.mark.skipif(
-        importlib.util.find_spec("sim2real.apps.train") is None,
-        reason="sim2real-train (sim2real/apps/train.py) is absent",
-    ),
-]
+pytestmark = pytest.mark.timeout(240)
 
 
 @pytest.fixture

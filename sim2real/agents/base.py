@@ -6,22 +6,25 @@ each transition and learns. Time spent inside these methods is the episode's ``c
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeAlias
 
 import numpy as np
+
+#: an action as an agent gives it: a Discrete space's index, or a Box space's array (the space's shape)
+Action: TypeAlias = int | np.ndarray
 
 
 class Agent(Protocol):
     """An algorithm driven by :mod:`sim2real.experiment.runner`."""
 
-    def act(self, obs: np.ndarray, explore: bool) -> int:
+    def act(self, obs: np.ndarray, explore: bool) -> Action:
         """The action for ``obs``; ``explore`` is True while training and False in test episodes (greedy)."""
         ...
 
     def observe(
         self,
         obs: np.ndarray,
-        action: int,
+        action: Action,
         reward: float,
         next_obs: np.ndarray,
         terminated: bool,

@@ -28,6 +28,7 @@ from tianshou.data import Batch, ReplayBuffer
 from tianshou.utils.net.common import Net
 from tianshou.utils.torch_utils import policy_within_training_step
 
+from sim2real.agents.base import Action
 from sim2real.agents.dqn_params import DQNParams
 from sim2real.core.errors import ConfigError
 
@@ -74,7 +75,7 @@ class DQNAgent:
     def observe(
         self,
         obs: np.ndarray,
-        action: int,
+        action: Action,
         reward: float,
         next_obs: np.ndarray,
         terminated: bool,
@@ -82,7 +83,13 @@ class DQNAgent:
     ) -> None:
         """Store the transition, then make ``updates_per_step`` gradient updates once the buffer is warm."""
         transition = Batch(
-            obs=obs, act=action, rew=reward, terminated=terminated, truncated=truncated, obs_next=next_obs, info=Batch()
+            obs=obs,
+            act=int(action),
+            rew=reward,
+            terminated=terminated,
+            truncated=truncated,
+            obs_next=next_obs,
+            info=Batch(),
         )
         self.buffer.add(transition)
         if len(self.buffer) < self.params.learning_starts:
@@ -90,7 +97,7 @@ class DQNAgent:
         with policy_within_training_step(self.policy):
             for _ in range(self.params.updates_per_step):
                 stats = self.algorithm.update(buffer=self.buffer, sample_size=self.params.batch_size)
-                self._losses.append(float(stats.loss))
+                self._losses.append(float(stats.loss))  # type: ignore[attr-defined]  # DQN's stats have it
                 self.n_updates += 1
 
     def end_episode(self) -> dict[str, float]:
@@ -116,12 +123,13 @@ class DQNAgent:
 def warm_up(params: DQNParams, env: gym.Env) -> None:
     """Run one act and one update on a throwaway agent so one-off costs (numba, first Adam, torch's first
     backward) are paid before the runner's clock starts. Leaves every random generator as it found it."""
+    observation_space, action_space = _spaces(env)
     np_state = np.random.get_state()
     with torch.random.fork_rng(devices=[]):
         small = min(params.buffer_size, params.batch_size)  # the throwaway needs no full-size buffer
         throwaway = dataclasses.replace(params, learning_starts=1, buffer_size=small)
-        agent = DQNAgent(throwaway, env.observation_space, env.action_space, seed=0)
-        obs = np.zeros(env.observation_space.shape, dtype=np.float32)
+        agent = DQNAgent(throwaway, observation_space, action_space, seed=0)
+        obs = np.zeros(observation_space.shape, dtype=np.float32)
         agent.act(obs, explore=True)
         agent.observe(obs, 0, 0.0, obs, False, False)
     np.random.set_state(np_state)
@@ -147,6 +155,21 @@ def check_buffer_memory(params: DQNParams, observation_space: gym.spaces.Box) ->
         )
 
 
+def _spaces(env: gym.Env) -> tuple[gym.spaces.Box, gym.spaces.Discrete]:
+    """``env``'s observation and action spaces, checked to be what DQN takes.
+
+    Raises:
+        ValueError: naming the space that does not suit DQN.
+    """
+    if not isinstance(env.action_space, gym.spaces.Discrete):
+        raise ValueError(
+            f"DQN needs a Discrete action space, the env has {env.action_space}: set task.discrete_actions=<n>"
+        )
+    if not isinstance(env.observation_space, gym.spaces.Box):
+        raise ValueError(f"DQN needs a Box observation space, the env has {env.observation_space}")
+    return env.observation_space, env.action_space
+
+
 def make_agent(params: DQNParams, env: gym.Env, seed: int, *, task: Any = None) -> DQNAgent:
     """The DQN agent for ``env`` (Box observations, Discrete actions); torch and numpy are seeded by the runner.
 
@@ -156,12 +179,7 @@ def make_agent(params: DQNParams, env: gym.Env, seed: int, *, task: Any = None) 
         ValueError: the spaces do not suit DQN; ConfigError (a ValueError): the replay buffer would not fit in
             memory.
     """
-    if not isinstance(env.action_space, gym.spaces.Discrete):
-        raise ValueError(
-            f"DQN needs a Discrete action space, the env has {env.action_space}: set task.discrete_actions=<n>"
-        )
-    if not isinstance(env.observation_space, gym.spaces.Box):
-        raise ValueError(f"DQN needs a Box observation space, the env has {env.observation_space}")
-    check_buffer_memory(params, env.observation_space)
+    observation_space, action_space = _spaces(env)
+    check_buffer_memory(params, observation_space)
     warm_up(params, env)
-    return DQNAgent(params, env.observation_space, env.action_space, seed)
+    return DQNAgent(params, observation_space, action_space, seed)

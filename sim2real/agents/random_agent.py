@@ -65,4 +65,7 @@ class RandomAgent:
 
 def make_agent(params: RandomParams, env: gym.Env, seed: int, *, task: Any = None) -> RandomAgent:
     """A random agent over ``env``'s action space (Discrete or bounded Box)."""
-    return RandomAgent(env.action_space, seed)
+    space = env.action_space
+    if not isinstance(space, gym.spaces.Discrete | gym.spaces.Box):
+        raise ValueError(f"algo=random needs a Discrete or Box action space, got {space}")
+    return RandomAgent(space, seed)

@@ -24,7 +24,7 @@ from sim2real.analysis.groups import RunGroup, primary_groups
 from sim2real.analysis.measures import cumulative_minutes
 from sim2real.analysis.options import ROLLING_ALGOS, FigureSkipped, PlotOptions
 from sim2real.analysis.stats import Band, episode_matrix, mean_band, rolling_mean, time_grid_matrix
-from sim2real.analysis.style import algo_colour, algo_name, backend_name, backend_order, save_figure
+from sim2real.analysis.style import Colour, algo_colour, algo_name, backend_name, backend_order, save_figure
 
 #: tick values of the logarithmic axes (episodes and minutes)
 LOG_TICKS = (0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000)
@@ -47,7 +47,7 @@ def reward_range(group: RunGroup) -> tuple[float, float]:
 
 
 def draw_band(
-    ax: Axes, x: np.ndarray, band: Band, colour: str, alpha: float, label: str | None, clip: tuple[float, float]
+    ax: Axes, x: np.ndarray, band: Band, colour: Colour, alpha: float, label: str | None, clip: tuple[float, float]
 ) -> None:
     """Mean line and its shaded 95 % band, the band clipped to the possible rewards ``clip``."""
     ax.fill_between(x, np.clip(band.low, *clip), np.clip(band.high, *clip), color=colour, alpha=alpha, linewidth=0)
@@ -60,15 +60,18 @@ def majority_only(band: Band, n_runs: int) -> Band:
     Without this, the end of a curve follows the one longest seed and jumps.
     """
     keep = band.count >= max(1, int(np.ceil(n_runs / 2)))
-    return Band(*(np.where(keep, values, np.nan) for values in (band.mean, band.low, band.high)), band.count)
+    mean, low, high = (np.where(keep, values, np.nan) for values in (band.mean, band.low, band.high))
+    return Band(mean, low, high, band.count)
 
 
-def _thin_raw_mean(ax: Axes, x: np.ndarray, raw_SP: np.ndarray, n_runs: int, options: PlotOptions, colour: str):
+def _thin_raw_mean(
+    ax: Axes, x: np.ndarray, raw_SP: np.ndarray, n_runs: int, options: PlotOptions, colour: Colour
+) -> None:
     raw_mean = majority_only(mean_band(raw_SP, options.ci), n_runs).mean
     ax.plot(x, raw_mean, color=colour, linewidth=0.7, alpha=0.45)
 
 
-def draw_reward_vs_episodes(ax: Axes, group: RunGroup, options: PlotOptions, label: str, colour: str) -> None:
+def draw_reward_vs_episodes(ax: Axes, group: RunGroup, options: PlotOptions, label: str, colour: Colour) -> None:
     """Mean (rolling for noisy learners) with band against the 1-based episode number; thin raw mean below."""
     raw, drawn = reward_series(group, options.window)
     episodes = np.arange(1, max(len(r) for r in raw) + 1)
@@ -88,7 +91,7 @@ def time_grid(times: list[np.ndarray], points: int = TIME_POINTS) -> np.ndarray:
     return np.geomspace(max(start, 1e-6), max(end, start * (1 + 1e-9)), points)
 
 
-def draw_reward_vs_minutes(ax: Axes, group: RunGroup, options: PlotOptions, colour: str) -> tuple[float, float]:
+def draw_reward_vs_minutes(ax: Axes, group: RunGroup, options: PlotOptions, colour: Colour) -> tuple[float, float]:
     """Mean with band against cumulative training minutes; returns the (first, last) grid time drawn."""
     raw, drawn = reward_series(group, options.window)
     times = [cumulative_minutes(run, options.time_axis) for run in group.runs]

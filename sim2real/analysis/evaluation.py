@@ -13,6 +13,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
@@ -81,7 +82,7 @@ def make_test_rewards(groups: list[RunGroup], options: PlotOptions) -> list[Path
     top = max((ax.get_ylim()[1] for ax in arena_axes), default=0.0)
     for ax in arena_axes:  # the arena's panels share one scale from 0
         ax.set_ylim(0, top * 1.08)
-    handles = [Patch(color=algo_colour(a), label=algo_name(a)) for a in algos]
+    handles: list[Artist] = [Patch(color=algo_colour(a), label=algo_name(a)) for a in algos]
     handles.append(Line2D([], [], color="black", linestyle=":", label="optimum (arena: the oracle's)"))
     n_tests = sorted({len(pooled_test_rewards(g)) for g in chosen})
     fig.suptitle(f"Test episodic reward of the final greedy policy (mean ± std over {_count(n_tests)} test episodes)")

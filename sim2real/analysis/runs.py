@@ -104,7 +104,7 @@ def _identity(config: dict[str, Any], episodes: pd.DataFrame, key: str) -> str:
         return str(section["name"])
     if isinstance(section, str):
         return section
-    values = episodes[key].dropna().unique() if key in episodes else []
+    values = list(episodes[key].dropna().unique()) if key in episodes else []
     if len(values) == 1:
         return str(values[0])
     raise RunSkipped(f"cfg.{key}.name is missing and episodes.csv does not name a single {key}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TypeAlias
 
 import matplotlib
 
@@ -11,6 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 from matplotlib.figure import Figure
 
+#: a matplotlib colour: a name or hex string, or an RGB(A) tuple of floats in [0, 1]
+Colour: TypeAlias = str | tuple[float, float, float] | tuple[float, float, float, float]
 #: One colour per algorithm (the paper draws Deep PILCO red).
 ALGO_COLOURS = {"pilco": "#d62728", "dqn": "#1f77b4", "random": "#7f7f7f"}
 ALGO_NAMES = {"pilco": "Deep PILCO", "dqn": "DQL", "random": "random policy"}

@@ -41,6 +41,7 @@ def summary_row(group: RunGroup) -> dict:
     hits = (
         [r for r in (reaching(run, optimum, "total") for run in group.runs) if r.reached] if optimum is not None else []
     )
+    episodes = [float(h.episodes) for h in hits if h.episodes is not None]
     train = pd.concat([run.train for run in group.runs])
     tests = pooled_test_rewards(group)
     test_mean, test_std = mean_and_std(tests) if len(tests) else (float("nan"), float("nan"))
@@ -54,9 +55,9 @@ def summary_row(group: RunGroup) -> dict:
         "train_episodes": _mean([len(run.train) for run in group.runs]),
         "optimal_reward": optimum if optimum is not None else float("nan"),
         "reached_optimum": len(hits),
-        "episodes_to_optimum": _mean([h.episodes for h in hits]),
-        "episodes_to_optimum_std": float(np.std([h.episodes for h in hits], ddof=1)) if len(hits) > 1 else float("nan"),
-        "minutes_to_optimum": _mean([h.minutes for h in hits]),
+        "episodes_to_optimum": _mean(episodes),
+        "episodes_to_optimum_std": float(np.std(episodes, ddof=1)) if len(episodes) > 1 else float("nan"),
+        "minutes_to_optimum": _mean([h.minutes for h in hits if h.minutes is not None]),
         "compute_s_per_episode": float(train["compute_s"].mean()) if len(train) else float("nan"),
         "exec_s_per_episode": float(train["exec_s"].mean()) if len(train) else float("nan"),
         "test_episodes": len(tests),

@@ -30,6 +30,7 @@ import json
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal, TypeAlias
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -47,7 +48,9 @@ from sim2real.experiment.runformat.layout import FIELD_RECORD, TRANSFER_RECORD
 
 MODES = ("none", "finetune", "zero_shot")
 MODE_NAMES = {"none": "real only", "finetune": "fine-tune (sim, then target)", "zero_shot": "zero-shot (sim policy)"}
-MODE_STYLE = {"none": ("o", "-"), "finetune": ("s", "--"), "zero_shot": ("^", ":")}
+LineStyle: TypeAlias = Literal["-", "--", ":"]
+#: transfer mode -> (marker, line style) of its points and lines
+MODE_STYLE: dict[str, tuple[str, LineStyle]] = {"none": ("o", "-"), "finetune": ("s", "--"), "zero_shot": ("^", ":")}
 GAP_ORDER = ("none", "mild", "strong")
 
 
@@ -345,16 +348,16 @@ def paired_tests(outcomes: list[TransferOutcome]) -> list[dict]:
                     (reward.get((case, algo, mode_a, gap, s)), reward.get((case, algo, mode_b, gap_b or gap, s)))
                     for s in seeds
                 ]
-                pairs = [(a, b) for a, b in pairs if a is not None and b is not None and np.isfinite(a + b)]
-                difference = np.array([a - b for a, b in pairs])
+                known = [(a, b) for a, b in pairs if a is not None and b is not None and np.isfinite(a + b)]
+                difference = np.array([a - b for a, b in known])
                 p_value = float("nan")
-                if len(pairs) >= 2 and np.any(difference != 0):
+                if len(known) >= 2 and np.any(difference != 0):
                     p_value = float(wilcoxon(difference, alternative="greater").pvalue)
                 rows.append(
                     {
                         "case": case, "algo": algo, "comparison": label, "gap": gap if not gap_a else "",
-                        "pairs": len(pairs), "p_value": p_value,
-                        "mean_difference": float(difference.mean()) if len(pairs) else float("nan"),
+                        "pairs": len(known), "p_value": p_value,
+                        "mean_difference": float(difference.mean()) if len(known) else float("nan"),
                     }
                 )  # fmt: skip
     return [row for row in rows if row["pairs"]]

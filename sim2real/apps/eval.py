@@ -26,7 +26,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from sim2real.apps.launch import CONFIG_ERROR_EXIT, ROBOT_UNAVAILABLE_EXIT, launch
-from sim2real.experiment.config.schema import TrainConfig, TransferSection, register_configs
+from sim2real.experiment.config.schema import TrainConfig, TransferMode, TransferSection, register_configs
 from sim2real.experiment.factory import RunSetupError
 from sim2real.experiment.runformat.layout import RunDir
 from sim2real.experiment.runner.rundir import RunDirInUse, discard_unrecorded, recorded_run
@@ -65,12 +65,12 @@ def evaluation_config(cfg: DictConfig) -> DictConfig:
     merged.torch_threads = cfg.torch_threads
     merged.seed = int(saved.get("seed", 0)) if cfg.seed is None else int(cfg.seed)
     merged.resume = None
-    merged.transfer = TransferSection(mode="zero_shot", source=str(source))
+    merged.transfer = TransferSection(mode=TransferMode.zero_shot, source=str(source))
     if "init_from" in merged.algo:  # the agent comes from the source's checkpoint, not from its warm-start data
         merged.algo.init_from = None
         if "init_model" in merged.algo:
             merged.algo.init_model = False
-    return merged
+    return merged  # type: ignore[return-value]  # merging into TrainConfig gives a DictConfig
 
 
 def _fail(message: str, kind: str = "configuration error") -> NoReturn:

@@ -29,7 +29,7 @@ PAD = -1.0  #: value of an empty enemy slot in the observation
 LOG = logging.getLogger("sim2real.env")
 
 
-class ArenaEnv(gym.Env):
+class ArenaEnv(gym.Env[np.ndarray, int]):
     """A robot chooses one of four neighbouring grid cells per iteration and is rewarded for seeing n enemies.
 
     ## Observation (Box, float32, map frame, metres)
@@ -58,7 +58,9 @@ class ArenaEnv(gym.Env):
     Failed moves are logged (logger ``sim2real.env``): at INFO on a real robot, at DEBUG on the simulators.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}  # type: ignore[misc]  # gym.Env: an instance field
+    observation_space: spaces.Box
+    action_space: spaces.Discrete  # type: ignore[assignment]  # gym types it Space[ActType]; Discrete is one
 
     def __init__(
         self,
@@ -79,10 +81,11 @@ class ArenaEnv(gym.Env):
         self.lidar = self.backend_params.lidar
         self.nominal_oracle = self._solve_oracle()
         field = getattr(self.backend, "field", None)
-        gap_active = field is not None and field.params.active
         #: the optimum of the world the robot really is in: the nominal one, or that of the gap's field
         self.oracle = (
-            solve_field(self.world, field, self.lidar, self.detection_params) if gap_active else self.nominal_oracle
+            solve_field(self.world, field, self.lidar, self.detection_params)
+            if field is not None and field.params.active
+            else self.nominal_oracle
         )
         if detection_slots < max(1, case_params.target):
             raise ArenaError(f"detection_slots = {detection_slots} must be at least case.target = {case_params.target}")

@@ -122,7 +122,7 @@ def make_task_env(task: TaskParams) -> gym.Env:
     fails here, before a run dir gets any rows, rather than in the first episode. The checker's resets and step
     do not touch the run's randomness: the first episode resets with the run's seed.
     """
-    if task.is_arena:
+    if task.env_id is None:
         raise ValueError("task=arena is built from the arena, case, backend and detection groups")
     env = gym.make(task.env_id, max_episode_steps=task.episode_length, **task.env_kwargs)
     try:

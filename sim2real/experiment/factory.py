@@ -181,7 +181,9 @@ class RunSections:
 
 
 def _container(node: Any) -> dict[str, Any]:
-    return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else dict(node)
+    """A config section as a plain dict (resolved)."""
+    plain = OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
+    return dict(plain)  # type: ignore[arg-type]  # a config section is a mapping
 
 
 def _mandatory_keys(values: Any, prefix: str) -> list[str]:
@@ -317,9 +319,10 @@ def _take_over_source_agent(transfer: TransferSection, cfg: DictConfig, agent: A
     """Load the final agent of ``transfer.source`` into ``agent`` (fine-tune or zero-shot)."""
     from sim2real.experiment.runner.transfer import TransferError, find_source_run, hand_over, load_source_run
 
-    names = {"algo": str(cfg.algo.name), "case": str(cfg.case.name), "seed": int(cfg.seed)}
     try:
-        where = find_source_run(transfer.source or "", **names, exclude=run_dir)
+        where = find_source_run(
+            transfer.source or "", algo=str(cfg.algo.name), case=str(cfg.case.name), seed=int(cfg.seed), exclude=run_dir
+        )
         source = load_source_run(where)
         hand_over(agent, source, algo=str(cfg.algo.name))
     except TransferError as err:

@@ -72,7 +72,7 @@ class Arena:
             & (y[..., None] >= r[:, 1] - margin)
             & (y[..., None] <= r[:, 3] + margin)
         )
-        return inside.any(axis=-1)
+        return np.asarray(inside.any(axis=-1))
 
     def obstacle_at(self, x: float, y: float) -> str | None:
         """Name of an obstacle containing (x, y), or None."""

@@ -7,10 +7,10 @@ import copy
 import dataclasses
 import math
 import typing
-from collections.abc import Mapping
+from collections.abc import Hashable, Mapping
 from functools import cache
 from importlib.resources import files
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
@@ -68,13 +68,13 @@ def build_params(cls: type[T], values: Mapping[str, Any] | Any, key: str) -> T:
         ConfigError: naming ``key`` and the offending field (the full dotted key).
     """
     if isinstance(values, cls):
-        _check_finite(dataclasses.asdict(values), key, _inf_allowed(cls, key))  # type: ignore[arg-type]
+        _check_finite(dataclasses.asdict(values), key, _inf_allowed(cast(Hashable, cls), key))  # type: ignore[call-overload]
         return values
     plain = dict(values)
     _check_given(plain, key)
     try:
         merged = OmegaConf.merge(OmegaConf.structured(cls), OmegaConf.create(plain))
-        _check_finite(OmegaConf.to_container(merged, resolve=True), key, _inf_allowed(cls, key))
+        _check_finite(OmegaConf.to_container(merged, resolve=True), key, _inf_allowed(cast(Hashable, cls), key))
         return OmegaConf.to_object(merged)  # type: ignore[return-value]
     except OmegaConfBaseException as err:
         where = f"{key}: " if key else ""
@@ -117,7 +117,7 @@ def _check_finite(values: Any, key: str, allowed: frozenset[str]) -> None:
 
 
 @cache
-def _inf_allowed(cls: type, key: str) -> frozenset[str]:
+def _inf_allowed(cls: Hashable, key: str) -> frozenset[str]:
     """Full keys of the fields of ``cls`` (and of its nested dataclasses) declared with ``metadata=ALLOW_INF``."""
     if not dataclasses.is_dataclass(cls):
         return frozenset()

@@ -98,13 +98,14 @@ class RunFiles:
     steps: CsvTable
     diagnostics: JsonLines
 
-    def sizes(self) -> dict[str, int]:
-        """Current byte sizes, as :class:`RunPosition` fields."""
-        return {
-            "episodes_bytes": self.episodes.size_bytes(),
-            "steps_bytes": self.steps.size_bytes(),
-            "diagnostics_bytes": self.diagnostics.size_bytes(),
-        }
+    def at_sizes(self, position: RunPosition) -> RunPosition:
+        """``position`` with the files' current byte sizes (what a checkpoint records to cut them back to)."""
+        return dataclasses.replace(
+            position,
+            episodes_bytes=self.episodes.size_bytes(),
+            steps_bytes=self.steps.size_bytes(),
+            diagnostics_bytes=self.diagnostics.size_bytes(),
+        )
 
     def close(self) -> None:
         for file in (self.episodes, self.steps, self.diagnostics):
@@ -196,9 +197,9 @@ def _start(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> tuple[Run
             log.info("%s: no episode had finished and there is no checkpoint: starting from the first episode",
                      spec.run_dir)  # fmt: skip
         files = _open_files(spec.run_dir, None)
-        position = RunPosition(**files.sizes())
-        _skip_finished_phases(position, spec)  # a test-only run (zero-shot transfer) starts in the test phase
-        return position, files
+        fresh = files.at_sizes(RunPosition())
+        _skip_finished_phases(fresh, spec)  # a test-only run (zero-shot transfer) starts in the test phase
+        return fresh, files
     position: RunPosition = checkpoint["position"]
     _check_files(spec.run_dir, position)
     RunDir(spec.run_dir).diagnostics_jsonl.touch()  # a checkpoint from before diagnostics.jsonl existed: create it
@@ -292,7 +293,7 @@ def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> RunP
             )
             if phase == "train":
                 files.diagnostics.write({"phase": phase, "episode": episode, **result.diagnostics})
-            position = dataclasses.replace(position, **files.sizes())
+            position = files.at_sizes(position)
             _advance(position, spec)
             save_checkpoint(spec.run_dir, position, agent.state_dict(), capture_rng(env), spec.labels)
             progress.update(phase, episode, result.reward, position.compute_s, position.exec_s)
