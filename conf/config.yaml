@@ -1,13 +1,13 @@
 # sim2real-train: the primary config. Every key is overridable on the command line (key=value).
-# The schema is sim2real.config.schema.TrainConfig; each group is validated against its dataclass.
+# The schema is sim2real.experiment.config.schema.TrainConfig; each group is validated against its dataclass.
 defaults:
   - train_schema
+  - task: arena
   - arena: icra2019
   - case: 1v2
-  - optional backend_schema@backend: ${backend}
   - backend: sim
+  - gap: null            # gap=none|mild|strong: the reality gap of a simulated backend (backend.gap.*)
   - detection: default
-  - optional algo_schema@algo: ${algo}
   - algo: pilco
   - override hydra/help: sim2real
   - _self_
@@ -18,6 +18,9 @@ train:
 eval:
   episodes: 10           # one-episode tests of the final greedy policy after training (0: none)
 resume: null             # sim2real-train resume=<run dir> continues a stopped run
+transfer:
+  mode: none             # none | finetune (continue transfer.source's final agent) | zero_shot (only test it)
+  source: null           # the trained run's dir, or a folder of runs (the one with this algo, case and seed)
 output:
   progress: true         # tqdm bar on a terminal; plain lines (every log_every episodes) otherwise
   log_every: 10
@@ -26,9 +29,12 @@ torch_flush_denormal: true  # flush denormal floats to zero (x86): trained netwo
 
 hydra:
   run:
-    dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${algo.name}_${case.name}_${backend.name}_s${seed}
+    dir: outputs/runs/${now:%Y-%m-%d}/${now:%H-%M-%S}_${sim2real.run_name:${algo.name},${task.name},${task.env_id},${case.name},${backend.name}}_s${seed}
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
-    subdir: ${hydra.job.num}_${algo.name}_${case.name}_${backend.name}_s${seed}
+    subdir: ${hydra.job.num}_${sim2real.run_name:${algo.name},${task.name},${task.env_id},${case.name},${backend.name}}_s${seed}
   job:
     chdir: false
+  callbacks:
+    run_dir_guard:  # refuses a run or sweep dir that holds runs before Hydra writes into it; reports refused jobs
+      _target_: sim2real.apps.guard.RunDirGuard

@@ -49,12 +49,12 @@ def run_own_loop(case: str, backend: str, seed: int, episodes: int, tests: int, 
 
     from sim2real.agents.pilco.agent import make_agent
     from sim2real.agents.pilco.params import PilcoParams
-    from sim2real.envs.arena_env import ArenaEnv
+    from sim2real.experiment.factory import build_arena_env
 
     torch.set_num_threads(1)
     torch.set_flush_denormal(True)  # as sim2real-train does (torch_flush_denormal)
     torch.manual_seed(seed)
-    env = ArenaEnv(case=case, backend=backend)
+    env = build_arena_env(case=case, backend=backend)
     optimal = env.oracle.reward
     agent = make_agent(PilcoParams(**overrides), env, seed)
     rewards, compute, nan_seen, compile_s = [], [], False, 0.0
@@ -118,7 +118,7 @@ def run_real_runner(case: str, backend: str, seed: int, episodes: int, tests: in
 
     with tempfile.TemporaryDirectory() as tmp:
         args = [
-            sys.executable, "-c", "from sim2real.cli.train import main; main()",
+            sys.executable, "-c", "from sim2real.apps.train import main; main()",
             "algo=pilco", f"case={case}", f"backend={backend}", f"seed={seed}",
             f"train.episodes={episodes}", f"eval.episodes={tests}", "output.progress=false",
             f"hydra.run.dir={tmp}/run",

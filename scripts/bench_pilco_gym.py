@@ -131,7 +131,7 @@ def _job(args: tuple) -> dict[str, Any]:
 
 def task_params(preset_name: str, overrides: dict[str, Any]) -> dict[str, Any]:
     """The preset's values (``conf/algo/<preset>.yaml``; the rest are PilcoParams defaults), then ``--set``."""
-    from sim2real.config.presets import preset
+    from sim2real.experiment.config.presets import preset
 
     return {**preset("algo", preset_name), **overrides}
 

@@ -1,21 +1,18 @@
-"""Shared test set-up: no numba compiles, and helpers running sim2real-train in-process or in a subprocess."""
+"""Shared test set-up: no numba compiles, and fixtures running sim2real-train in-process or in a subprocess."""
 
 import os
 import subprocess
 import sys
-import time
-from pathlib import Path
+import tempfile
 
 import pytest
 
 os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # before anything imports numba (tianshou)
 
-TRAIN = [sys.executable, "-c", "from sim2real.cli.train import main; main()"]
+# hypothesis keeps its example database and caches in ./.hypothesis by default: tests write only to temporary dirs
+os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", os.path.join(tempfile.gettempdir(), "sim2real-hypothesis"))
 
-
-def subprocess_env() -> dict[str, str]:
-    """Environment for CLI subprocesses: no JIT compiles, unbuffered output."""
-    return {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONUNBUFFERED": "1"}
+from support.cli import TRAIN, subprocess_env
 
 
 @pytest.fixture
@@ -33,7 +30,7 @@ def run_train(tmp_path):
 @pytest.fixture
 def train_cli(monkeypatch, tmp_path):
     """Call ``sim2real-train ARGS`` in this process (cwd ``tmp_path``); returns the exit code (0 when it returns)."""
-    from sim2real.cli.train import main
+    from sim2real.apps.train import main
 
     monkeypatch.chdir(tmp_path)
 
@@ -48,20 +45,12 @@ def train_cli(monkeypatch, tmp_path):
     return run
 
 
-def start_train(args: list[str], run_dir: Path, cwd: Path) -> subprocess.Popen:
-    """``sim2real-train ARGS`` writing into ``run_dir``, started in the background."""
-    return subprocess.Popen(
-        [*TRAIN, *args, f"hydra.run.dir={run_dir}"],
-        cwd=cwd, env=subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+#: fixtures that run a whole sim2real-train (in this process or in a subprocess): their tests are end to end
+_END_TO_END_FIXTURES = {"run_train", "train_cli"}
 
 
-def wait_for_rows(path: Path, lines: int, process: subprocess.Popen, timeout: float = 90) -> None:
-    """Wait until ``path`` has at least ``lines`` lines (header included); fail after ``timeout`` seconds."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if path.is_file() and path.read_text().count("\n") >= lines:
-            return
-        assert process.poll() is None, process.communicate()
-        time.sleep(0.01)
-    pytest.fail(f"{path} did not reach {lines} lines in {timeout} s")
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark every test that runs the CLI end to end ``e2e`` (``pytest -m "not e2e"``: the quick inner loop)."""
+    for item in items:
+        if _END_TO_END_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.e2e)

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from sim2real.config.presets import preset
+from sim2real.experiment.config.presets import preset
 from sim2real.world.arena import ArenaError, arena_from_spec
 from sim2real.world.build import ArenaParams, make_arena
 from sim2real.world.grid import Grid
@@ -67,6 +67,13 @@ def test_cell_size_leaving_no_free_cell_is_named(icra):
         Grid(narrow, 0.4, (0.60, 0.45))  # the field is 0.40 m wide, the robot 0.45 m
     with pytest.raises(ArenaError, match="larger than"):
         Grid(icra, 9.0, (0.60, 0.45))
+
+
+def test_a_grid_too_fine_to_build_is_refused_before_it_is_built(icra):
+    """arena.cell_size = 0.001 hung in set-up (40 million cells); the bound names the smallest cell size."""
+    with pytest.raises(ArenaError, match=r"at most 100,000 are supported \(arena.cell_size >= 0.02 m here\)"):
+        Grid(icra, 0.001, (0.60, 0.45))
+    assert Grid(icra, 0.05, (0.60, 0.45)).shape == (100, 160)
 
 
 def test_obstacle_outside_field_is_named():

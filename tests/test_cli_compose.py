@@ -1,15 +1,13 @@
 """Every packaged config option composes through Hydra, is typed by its schema and builds its objects."""
 
-import importlib.util
-
 import pytest
 from hydra import compose, initialize_config_module
 from omegaconf import OmegaConf
 
 from sim2real.agents.dqn_params import DQNParams
-from sim2real.backends.sim import SimParams
-from sim2real.cli.train import build_env, validate
-from sim2real.config.schema import packaged_options, register_configs
+from sim2real.experiment.config.schema import packaged_options, register_configs
+from sim2real.experiment.factory import build_env, validate
+from sim2real.robots.sim import SimParams
 from sim2real.world.build import ArenaParams
 from sim2real.world.case import Case
 from sim2real.world.rosmap import write_ros_map
@@ -32,7 +30,7 @@ def test_defaults_train_deep_pilco_and_each_algorithm_sets_its_episodes():
 
 def test_dqn_defaults_are_the_paper_settings():
     cfg = compose_train(["algo=dqn"])
-    params = validate(cfg)["algo"]
+    params = validate(cfg).algo
     assert params == DQNParams()  # the yaml and the dataclass defaults agree
     assert (params.hidden_sizes, params.eps_train, params.lr, params.gamma, params.buffer_size) == (
         [128, 128], 0.1, 0.001, 0.9, 20000)  # fmt: skip
@@ -40,7 +38,7 @@ def test_dqn_defaults_are_the_paper_settings():
 
 
 def test_real_robot_preset_has_16_units():
-    assert validate(compose_train(["algo=dqn_real"]))["algo"].hidden_sizes == [16, 16]
+    assert validate(compose_train(["algo=dqn_real"])).algo.hidden_sizes == [16, 16]
 
 
 @pytest.mark.parametrize("option", packaged_options("algo"))
@@ -49,7 +47,7 @@ def test_every_algo_option_composes_typed_and_builds_its_params(option):
     from sim2real.agents.registry import params_class
 
     assert OmegaConf.get_type(cfg.algo) is params_class(cfg.algo.name)
-    assert isinstance(validate(cfg)["algo"], params_class(cfg.algo.name))
+    assert isinstance(validate(cfg).algo, params_class(cfg.algo.name))
 
 
 @pytest.mark.parametrize("option", packaged_options("backend"))
@@ -59,8 +57,8 @@ def test_every_backend_option_composes_typed(option):
     if cfg.backend.kind == "sim":
         assert OmegaConf.get_type(cfg.backend) is SimParams
         assert build_env(cfg).backend_params.name == option
-    elif importlib.util.find_spec("sim2real.backends.ros_params") is not None:
-        from sim2real.backends.ros_params import RosParams
+    else:
+        from sim2real.robots.ros.params import RosParams
 
         assert OmegaConf.get_type(cfg.backend) is RosParams
         OmegaConf.to_object(cfg.backend)  # runs its range checks; connecting needs a robot

@@ -1,13 +1,12 @@
 """sim2real-train end to end in this process: every algorithm, case and backend, two training episodes."""
 
 import dataclasses
-import importlib.util
 
 import pandas as pd
 import pytest
 import yaml
 
-from sim2real.runner.schema import EPISODE_COLUMNS, STEP_COLUMNS
+from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS
 
 #: overrides that keep each algorithm's smoke run short (only keys its params class has are applied)
 FAST = {
@@ -24,10 +23,9 @@ FAST = {
 
 
 def available_algorithms() -> list[str]:
-    algos = ["random", "dqn"]
-    if importlib.util.find_spec("sim2real.agents.pilco.agent") is not None:
-        algos.append("pilco")
-    return algos
+    from sim2real.agents.registry import ALGORITHMS
+
+    return sorted(ALGORITHMS)
 
 
 def fast_overrides(algo: str) -> list[str]:

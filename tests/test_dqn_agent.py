@@ -10,16 +10,16 @@ from tianshou.algorithm import DQN
 
 from sim2real.agents.dqn import DQNAgent, make_agent, warm_up
 from sim2real.agents.dqn_params import DQNParams
-from sim2real.envs.arena_env import ArenaEnv
-from sim2real.runner.checkpoint import seed_everything
-from sim2real.runner.episode import run_episode
+from sim2real.experiment.factory import build_arena_env
+from sim2real.experiment.runner.episode import run_episode
+from sim2real.experiment.runner.seeding import seed_everything
 
 SMALL = DQNParams(hidden_sizes=[16, 16], buffer_size=200, batch_size=8)
 
 
 @pytest.fixture(scope="module")
 def env():
-    return ArenaEnv(case="1v2", backend="sim")
+    return build_arena_env(case="1v2", backend="sim")
 
 
 def q_values(agent: DQNAgent, obs_BO: np.ndarray) -> np.ndarray:

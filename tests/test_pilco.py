@@ -15,10 +15,11 @@ from sim2real.agents.pilco.model import DropoutDynamics, TransitionBatch, fit_mo
 from sim2real.agents.pilco.params import PilcoParams
 from sim2real.agents.pilco.rollout import cholesky_factor, draw_common_noise, expected_return, jitter_ladder
 from sim2real.agents.pilco.task import PilcoTask
-from sim2real.config.presets import build_params, preset
 from sim2real.envs.arena_env import ArenaEnv
 from sim2real.envs.model_task import ModelTask
-from sim2real.oracle import solve_case
+from sim2real.envs.oracle import solve_case
+from sim2real.experiment.config.presets import build_params, preset
+from sim2real.experiment.factory import build_arena_env
 
 torch.set_num_threads(1)
 
@@ -37,7 +38,7 @@ FAST = {
 
 
 def tiny_env() -> ArenaEnv:
-    return ArenaEnv(case=TINY_CASE, arena=TINY_ARENA, backend="sim")
+    return build_arena_env(case=TINY_CASE, arena=TINY_ARENA, backend="sim")
 
 
 def play(env: gym.Env, agent: PilcoAgent, explore: bool, seed: int | None = None) -> float:

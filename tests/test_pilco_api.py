@@ -42,6 +42,7 @@ def constant_drift_model(step: float) -> DropoutDynamics:
 
 def line_problem(reward, termination=None, horizon: int = 10, step: float = 1.0) -> tuple[RolloutProblem, Policy]:
     """A rollout problem on the constant-drift model, a box policy u in [-1, 1], no moment matching."""
+    torch.manual_seed(0)  # the policy's initial weights: the same whichever tests ran before
     model = constant_drift_model(step)
     low, high = torch.tensor([-1.0]), torch.tensor([1.0])
     frozen = freeze_dynamics(

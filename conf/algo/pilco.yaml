@@ -1,6 +1,10 @@
 # Deep PILCO (Gal et al. 2016 with the changes of Gamboa Higuera et al. 2018), tuned for the arena: use it for
 # grid moves with a sparse categorical reward (N_E = target). Continuous control: algo=pilco_control.
 # Every value is overridable as algo.<key>=...; the schema and its checks are sim2real/agents/pilco/params.py.
+defaults:
+  - /schema/algo/pilco@_here_
+  - _self_
+
 name: pilco
 train_episodes: 30            # the default of train.episodes for this algorithm
 random_episodes: 2            # episodes of uniformly random moves before the first model fit

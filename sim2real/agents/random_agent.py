@@ -8,6 +8,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from sim2real.core.checks import at_least, require
+
 
 @dataclass
 class RandomParams:
@@ -18,21 +20,27 @@ class RandomParams:
     train_episodes: int = 400
 
     def __post_init__(self) -> None:
-        if self.name != "random":
-            raise ValueError(f"algo.name = {self.name!r} must be 'random' for these parameters")
-        if self.train_episodes < 1:
-            raise ValueError(f"algo.train_episodes = {self.train_episodes} must be at least 1")
+        require(self.name == "random", f"algo.name = {self.name!r} must be 'random' for these parameters")
+        at_least("algo.train_episodes", self.train_episodes, 1)
 
 
 class RandomAgent:
-    """Picks every action uniformly from its own generator; learns nothing."""
+    """Picks every action uniformly from its own generator (a Discrete index, or a point of a bounded Box);
+    learns nothing."""
 
-    def __init__(self, n_actions: int, seed: int) -> None:
-        self.n_actions = n_actions
+    def __init__(self, action_space: gym.spaces.Discrete | gym.spaces.Box, seed: int) -> None:
+        if isinstance(action_space, gym.spaces.Box) and not action_space.is_bounded():
+            raise ValueError(f"algo=random needs a bounded Box action space, got {action_space}")
+        if not isinstance(action_space, gym.spaces.Discrete | gym.spaces.Box):
+            raise ValueError(f"algo=random needs a Discrete or Box action space, got {action_space}")
+        self.action_space = action_space
         self.rng = np.random.default_rng(seed)
 
-    def act(self, obs: np.ndarray, explore: bool) -> int:
-        return int(self.rng.integers(self.n_actions))
+    def act(self, obs: np.ndarray, explore: bool) -> int | np.ndarray:
+        space = self.action_space
+        if isinstance(space, gym.spaces.Discrete):
+            return int(space.start + self.rng.integers(space.n))
+        return self.rng.uniform(space.low, space.high).astype(space.dtype)
 
     def observe(
         self,
@@ -56,5 +64,8 @@ class RandomAgent:
 
 
 def make_agent(params: RandomParams, env: gym.Env, seed: int, *, task: Any = None) -> RandomAgent:
-    """A random agent over ``env``'s Discrete action space (``task``, a ModelTask, is ignored)."""
-    return RandomAgent(int(env.action_space.n), seed)
+    """A random agent over ``env``'s action space (Discrete or bounded Box)."""
+    space = env.action_space
+    if not isinstance(space, gym.spaces.Discrete | gym.spaces.Box):
+        raise ValueError(f"algo=random needs a Discrete or Box action space, got {space}")
+    return RandomAgent(space, seed)

@@ -2,28 +2,34 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import copy
+import logging
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sim2real.backends.base import Backend, MoveOutcome
-from sim2real.backends.factory import make_backend
-from sim2real.config.presets import build_params, preset
-from sim2real.oracle import OracleResult, solve_visibility, visibility_map
+from sim2real.core.types import Pose2D
+from sim2real.envs.oracle import (
+    OracleResult,
+    expected_reward_map,
+    solve_expected,
+    solve_field,
+    solve_visibility,
+    visibility_map,
+)
+from sim2real.robots.base import Backend, MoveOutcome
 from sim2real.sensing.detection import Detection, DetectionParams, detect_enemies
-from sim2real.sensing.scan import Pose2D
 from sim2real.world.arena import ArenaError
-from sim2real.world.build import ArenaParams, World, make_world, world_params
-from sim2real.world.case import Case
-from sim2real.world.grid import MOVES
+from sim2real.world.build import World
+from sim2real.world.grid import MOVE_NAMES, MOVES
 
 PAD = -1.0  #: value of an empty enemy slot in the observation
+LOG = logging.getLogger("sim2real.env")
 
 
-class ArenaEnv(gym.Env):
+class ArenaEnv(gym.Env[np.ndarray, int]):
     """A robot chooses one of four neighbouring grid cells per iteration and is rewarded for seeing n enemies.
 
     ## Observation (Box, float32, map frame, metres)
@@ -44,35 +50,43 @@ class ArenaEnv(gym.Env):
     Truncated after ``episode_length`` iterations (10, as in the paper); never terminated early.
 
     ## Info
-    ``true_x``, ``true_y`` (ground truth, NaN on a real robot), ``true_visible`` (-1 when unknown), ``robot_s``
+    ``est_x``, ``est_y``, ``detected`` (observation indices 0, 1 and N_E, for the runner's steps.csv), ``true_x``,
+    ``true_y`` (ground truth, NaN on a real robot), ``true_visible`` (-1 when unknown), ``robot_s``
     (robot-clock seconds of the iteration), ``exec_s`` (= robot_s / real_time_factor, or measured), ``reached``,
-    ``message``, ``cell`` (row, col of the commanded cell).
+    ``message``, ``outcome`` (why: reached, blocked, off_field, refused, nav_failed, aborted, timeout,
+    disconnected; :data:`sim2real.robots.base.Outcome`), ``cell`` (row, col of the commanded cell).
+    Failed moves are logged (logger ``sim2real.env``): at INFO on a real robot, at DEBUG on the simulators.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}  # type: ignore[misc]  # gym.Env: an instance field
+    observation_space: spaces.Box
+    action_space: spaces.Discrete  # type: ignore[assignment]  # gym types it Space[ActType]; Discrete is one
 
     def __init__(
         self,
-        case: str | Mapping[str, Any] | Case = "1v2",
-        arena: str | Mapping[str, Any] | ArenaParams = "icra2019",
-        backend: str | Mapping[str, Any] = "sim",
-        detection: str | Mapping[str, Any] | DetectionParams = "default",
+        *,
+        world: World,
+        backend: Backend,
+        backend_params: Any,
+        detection: DetectionParams,
         detection_slots: int = 3,
-        episode_length: int | None = None,
-        backend_instance: Backend | None = None,
     ) -> None:
-        arena_params, case_params = world_params(arena, case)
-        if episode_length is not None:
-            case_params = build_params(Case, {**vars(case_params), "episode_length": episode_length}, "case")
-        self.world: World = make_world(arena_params, case_params)
-        values = preset("detection", detection) if isinstance(detection, str) else detection
-        self.detection_params = build_params(DetectionParams, values, "detection")
-        backend_values = preset("backend", backend) if isinstance(backend, str) else backend
-        self.backend, self.backend_params = make_backend(
-            backend_values, self.world, self.detection_params, backend_instance
-        )
+        """The env over ``world`` driven through ``backend`` (built from ``backend_params``: ``SimParams`` or
+        ``RosParams``, whose ``lidar`` the detector uses). From presets or config values:
+        :func:`sim2real.experiment.factory.build_arena_env` (``gym.make("sim2real/Arena-v0", ...)``)."""
+        case_params = world.case
+        self.world = world
+        self.detection_params = detection
+        self.backend, self.backend_params = backend, backend_params
         self.lidar = self.backend_params.lidar
-        self.oracle = self._solve_oracle()
+        self.nominal_oracle = self._solve_oracle()
+        field = getattr(self.backend, "field", None)
+        #: the optimum of the world the robot really is in: the nominal one, or that of the gap's field
+        self.oracle = (
+            solve_field(self.world, field, self.lidar, self.detection_params)
+            if field is not None and field.params.active
+            else self.nominal_oracle
+        )
         if detection_slots < max(1, case_params.target):
             raise ArenaError(f"detection_slots = {detection_slots} must be at least case.target = {case_params.target}")
         self.slots = detection_slots
@@ -107,6 +121,25 @@ class ArenaEnv(gym.Env):
             )
         return solve_visibility(self.world, visible)
 
+    def expected_optimum(self, scans_per_cell: int = 32, seed: int = 0) -> OracleResult:
+        """The best expected episodic reward under the backend's own noise (simulators with a ``field`` only).
+
+        Each reachable cell is probed ``scans_per_cell`` times with a copy of the backend (every noise and the
+        gap's clutter included, one move's drift); the oracle then maximises the summed reward probabilities. This
+        is what a perfect policy earns on average; ``self.oracle`` is the noise-free optimum.
+        """
+        field = getattr(self.backend, "field", None)
+        if field is None:
+            raise TypeError(f"{type(self.backend).__name__} has no simulated field to probe")
+        probe_backend = copy.deepcopy(self.backend)
+        probe_backend.reset(self.world.case.start_pose, seed=seed)
+
+        def probe(cell):
+            return self.detect(probe_backend.sense_in(cell)).count == self.target
+
+        cells = field.nav_grid.free_cells()
+        return solve_expected(self.world, field.nav_grid, expected_reward_map(self.world, probe, cells, scans_per_cell))
+
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         self._t = 0
@@ -123,6 +156,10 @@ class ArenaEnv(gym.Env):
         outcome = self.backend.move_to(Pose2D(gx, gy, 0.0))
         if outcome.reached:
             self._cell = goal_cell
+        else:
+            level = logging.INFO if self.backend.measures_time else logging.DEBUG
+            LOG.log(level, "iteration %d, move %s to cell %s: %s (%s)", self._t, MOVE_NAMES[int(action)], goal_cell,
+                    outcome.outcome, outcome.message)  # fmt: skip
         self._t += 1
         obs, n_detected, info = self._observe(outcome)
         reward = float(n_detected == self.target)
@@ -147,6 +184,9 @@ class ArenaEnv(gym.Env):
         np.minimum(np.maximum(obs, self.observation_space.low, out=obs), self.observation_space.high, out=obs)
         truth = outcome.true_pose
         info = {
+            "est_x": float(obs[0]),
+            "est_y": float(obs[1]),
+            "detected": int(obs[-1]),
             "true_x": float(truth.x) if truth else float("nan"),
             "true_y": float(truth.y) if truth else float("nan"),
             "true_visible": -1 if outcome.true_visible is None else int(outcome.true_visible),
@@ -154,6 +194,7 @@ class ArenaEnv(gym.Env):
             "exec_s": float(outcome.robot_s / self.backend.real_time_factor),
             "reached": bool(outcome.reached),
             "message": outcome.message,
+            "outcome": outcome.outcome,
             "cell": self._cell,
         }
         return obs, n_detected, info

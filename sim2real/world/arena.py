@@ -72,7 +72,7 @@ class Arena:
             & (y[..., None] >= r[:, 1] - margin)
             & (y[..., None] <= r[:, 3] + margin)
         )
-        return inside.any(axis=-1)
+        return np.asarray(inside.any(axis=-1))
 
     def obstacle_at(self, x: float, y: float) -> str | None:
         """Name of an obstacle containing (x, y), or None."""
@@ -80,6 +80,28 @@ class Arena:
             if bool(rect.contains(x, y)):
                 return rect.name or "an obstacle"
         return None
+
+
+def translated(arena: Arena, dx: float, dy: float) -> Arena:
+    """The same arena moved by (dx, dy) metres: bounds, obstacles and zones (e.g. a ROS map into the field frame)."""
+
+    def move(rect: Rect) -> Rect:
+        return Rect(rect.x_min + dx, rect.y_min + dy, rect.x_max + dx, rect.y_max + dy, rect.name)
+
+    return Arena(
+        name=arena.name,
+        bounds=move(arena.bounds),
+        obstacles=tuple(move(r) for r in arena.obstacles),
+        zones=tuple(move(z) for z in arena.zones),
+    )
+
+
+def in_field_frame(arena: Arena, offset: tuple[float, float] | None = None) -> Arena:
+    """``arena`` (e.g. a ROS map, in its map frame) in the field frame: moved back by ``offset`` (map frame = field
+    frame + offset, metres), or, with None, so that the inner corner of its perimeter wall (the lower-left corner
+    of its free interior) is the origin, which is how the field frame is defined."""
+    dx, dy = offset if offset is not None else (arena.bounds.x_min, arena.bounds.y_min)
+    return translated(arena, -float(dx), -float(dy)) if dx or dy else arena
 
 
 def _rect_from_list(values: object, where: str) -> Rect:

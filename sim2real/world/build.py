@@ -2,36 +2,58 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
-from sim2real.world.arena import Arena, ArenaError, arena_from_spec
+from sim2real.core.checks import one_of, pair, positive, require, within
+from sim2real.world.arena import Arena, ArenaError, arena_from_spec, in_field_frame
 from sim2real.world.case import Case, check_case_in_arena
-from sim2real.world.grid import Grid
+from sim2real.world.grid import Grid, GridAlign
 from sim2real.world.rosmap import load_ros_map
 
 
 @dataclass
 class ArenaParams:
-    """An arena description (``conf/arena/*.yaml``): see conf/arena/icra2019.yaml for each field."""
+    """An arena description (``conf/arena/*.yaml``): see conf/arena/icra2019.yaml for each field.
+
+    Grid placement: ``grid_origin`` (field frame, metres: the lower-left corner of cell (0, 0)) and
+    ``grid_shape`` ([n_rows, n_cols]) fix the decision grid; null derives them from the field (whole cells that
+    fit, placed by ``grid_align``: ``centre`` or ``lower_left``; ``grid_slack``: a field up to this fraction of a
+    cell short still gets the cell). ``map_offset``: with ``map_yaml``, the map's frame is the field frame shifted
+    by this (metres); null: the map's inner wall corner (the lower-left corner of its free interior) becomes the
+    origin, the field frame's definition (the RoboRTS map of the ICRA 2019 field: 0.10, 0.10).
+    """
 
     name: str = "icra2019"
     size: list[float] = field(default_factory=lambda: [8.0, 5.0])
     cell_size: float = 1.0
     map_yaml: str | None = None
+    map_offset: list[float] | None = field(default_factory=lambda: [0.0, 0.0])
+    grid_origin: list[float] | None = None
+    grid_shape: list[int] | None = None
+    grid_align: GridAlign = GridAlign.centre
+    grid_slack: float = 0.0
     robot_size: list[float] = field(default_factory=lambda: [0.60, 0.45])
     enemy_size: list[float] = field(default_factory=lambda: [0.60, 0.45])
     obstacles: dict[str, list[float]] = field(default_factory=dict)
     zones: dict[str, list[float]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.cell_size <= 0:
-            raise ValueError(f"arena.cell_size = {self.cell_size} must be positive (metres)")
+        positive("arena.cell_size", self.cell_size)
         for key in ("robot_size", "enemy_size"):
             value = list(getattr(self, key))
-            if len(value) != 2 or min(value) <= 0:
-                raise ValueError(f"arena.{key} = {value} must be [length, width] in metres, both positive")
+            require(
+                len(value) == 2 and all(v > 0 for v in value),
+                f"arena.{key} = {value} must be [length, width] in metres, both positive",
+            )
+        for key in ("map_offset", "grid_origin"):
+            pair(f"arena.{key}", getattr(self, key), "[x, y] in metres", optional=True)
+        shape = self.grid_shape
+        require(
+            shape is None or (len(shape) == 2 and all(n >= 1 for n in shape)),
+            f"arena.grid_shape = {None if shape is None else list(shape)} must be [n_rows, n_cols], both at least 1",
+        )
+        one_of("arena.grid_align", self.grid_align, GridAlign)
+        within("arena.grid_slack", self.grid_slack, 0.0, 1.0, open_high=True)
 
 
 @dataclass(frozen=True)
@@ -46,10 +68,26 @@ class World:
 
 
 def make_arena(params: ArenaParams) -> Arena:
-    """The arena from its rectangles, or from a ROS map when ``map_yaml`` is set."""
+    """The arena from its rectangles, or from a ROS map (in the field frame, see ``map_offset``) with ``map_yaml``."""
     if params.map_yaml:
-        return load_ros_map(params.map_yaml, name=params.name)
+        arena = load_ros_map(params.map_yaml, name=params.name)
+        offset = None if params.map_offset is None else (float(params.map_offset[0]), float(params.map_offset[1]))
+        return in_field_frame(arena, offset)
     return arena_from_spec(params.name, params.size, params.obstacles, params.zones)
+
+
+def make_grid(arena: Arena, params: ArenaParams, extra_boxes: tuple = ()) -> Grid:
+    """The decision grid of ``arena`` as ``params`` places it (see :class:`ArenaParams`)."""
+    return Grid(
+        arena,
+        params.cell_size,
+        (float(params.robot_size[0]), float(params.robot_size[1])),
+        tuple(extra_boxes),
+        origin=None if params.grid_origin is None else (float(params.grid_origin[0]), float(params.grid_origin[1])),
+        cells=None if params.grid_shape is None else (int(params.grid_shape[0]), int(params.grid_shape[1])),
+        align=params.grid_align,
+        slack=float(params.grid_slack),
+    )
 
 
 def make_world(arena_params: ArenaParams, case: Case) -> World:
@@ -58,20 +96,16 @@ def make_world(arena_params: ArenaParams, case: Case) -> World:
     enemy_size = (float(arena_params.enemy_size[0]), float(arena_params.enemy_size[1]))
     robot_size = (float(arena_params.robot_size[0]), float(arena_params.robot_size[1]))
     check_case_in_arena(case, arena, enemy_size)
-    grid = Grid(arena, arena_params.cell_size, robot_size, tuple(case.enemy_boxes(enemy_size)))
+    grid = make_grid(arena, arena_params, tuple(case.enemy_boxes(enemy_size)))
     start_cell = grid.cell_of(*case.start)
     if not grid.is_free(start_cell):
+        where = (
+            f"which is blocked for a {robot_size[0]} x {robot_size[1]} m robot in"
+            if grid.in_grid(start_cell)
+            else "which lies outside"
+        )
         raise ArenaError(
-            f"case.start = {list(case.start)} falls in cell {start_cell}, which is blocked for a "
-            f"{robot_size[0]} x {robot_size[1]} m robot at arena.cell_size = {arena_params.cell_size} m"
+            f"case.start = {list(case.start)} falls in cell {start_cell}, {where} {grid.describe()} "
+            "(arena.grid_origin, arena.grid_shape and arena.grid_slack place the grid)"
         )
     return World(arena, case, grid, robot_size, enemy_size)
-
-
-def world_params(arena: str | Mapping[str, Any] | ArenaParams, case: str | Mapping[str, Any] | Case):
-    """Resolve preset names or mappings into (ArenaParams, Case)."""
-    from sim2real.config.presets import build_params, preset
-
-    arena_values = preset("arena", arena) if isinstance(arena, str) else arena
-    case_values = preset("case", case) if isinstance(case, str) else case
-    return build_params(ArenaParams, arena_values, "arena"), build_params(Case, case_values, "case")

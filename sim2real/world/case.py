@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim2real.sensing.scan import Pose2D
+from sim2real.core.checks import at_least, pair, require
+from sim2real.core.types import Pose2D
 from sim2real.world.arena import Arena, ArenaError
 from sim2real.world.geometry import box_corners, convex_polygons_overlap
 
@@ -33,17 +34,15 @@ class Case:
     episode_length: int = 10
 
     def __post_init__(self) -> None:
-        if len(self.start) != 2:
-            raise ArenaError(f"case.start = {list(self.start)} must be [x, y] in metres")
+        pair("case.start", self.start, "[x, y] in metres", error=ArenaError)
         for i, enemy in enumerate(self.enemies):
-            if len(enemy) != 3:
-                raise ArenaError(f"case.enemies[{i}] = {list(enemy)} must be [x, y, yaw_deg]")
-        if not 0 <= self.target <= len(self.enemies):
-            raise ArenaError(
-                f"case.target = {self.target} must lie between 0 and the number of enemies ({len(self.enemies)})"
-            )
-        if self.episode_length < 1:
-            raise ArenaError(f"case.episode_length = {self.episode_length} must be at least 1")
+            require(len(enemy) == 3, f"case.enemies[{i}] = {list(enemy)} must be [x, y, yaw_deg]", error=ArenaError)
+        require(
+            0 <= self.target <= len(self.enemies),
+            f"case.target = {self.target} must lie between 0 and the number of enemies ({len(self.enemies)})",
+            error=ArenaError,
+        )
+        at_least("case.episode_length", self.episode_length, 1, error=ArenaError)
 
     @property
     def start_pose(self) -> Pose2D:
@@ -58,16 +57,25 @@ class Case:
 
 
 def check_case_in_arena(case: Case, arena: Arena, enemy_size: tuple[float, float]) -> None:
-    """Raise :class:`ArenaError` naming the field when the start or an enemy is off the field or in an obstacle."""
+    """Raise :class:`ArenaError` naming the field when the start or an enemy is off the field or in an obstacle,
+    or when two enemies overlap."""
     x, y = case.start
     if not bool(arena.in_field(x, y)):
         raise ArenaError(f"case.start = {list(case.start)} lies outside the field {arena.bounds}")
-    if (name := arena.obstacle_at(x, y)) is not None:
-        raise ArenaError(f"case.start = {list(case.start)} lies inside obstacle {name}")
-    for i, box in enumerate(case.enemy_boxes(enemy_size)):
+    for rect in arena.obstacles:
+        if bool(rect.contains(x, y)):
+            raise ArenaError(f"case.start = {list(case.start)} lies inside obstacle {rect}")
+    boxes = case.enemy_boxes(enemy_size)
+    for i, box in enumerate(boxes):
         where = f"case.enemies[{i}] = {list(case.enemies[i])}"
         if not np.all(arena.in_field(box[:, 0], box[:, 1])):
             raise ArenaError(f"{where}: the enemy's footprint leaves the field {arena.bounds}")
         for rect in arena.obstacles:
             if convex_polygons_overlap(rect.corners(), box):
-                raise ArenaError(f"{where}: the enemy overlaps obstacle {rect.name}")
+                raise ArenaError(f"{where}: the enemy overlaps obstacle {rect}")
+        for j in range(i):
+            if convex_polygons_overlap(boxes[j], box):
+                raise ArenaError(
+                    f"{where}: the enemy overlaps case.enemies[{j}] = {list(case.enemies[j])} "
+                    f"({enemy_size[0]} x {enemy_size[1]} m footprints)"
+                )

@@ -1,19 +1,23 @@
 """The decision grid over the field: cells, free and blocked cells, 4-neighbour moves, shortest paths.
 
-A cell is addressed as (row, col): row counts up along y, col along x, both from the field's lower-left corner.
-The grid is centred in the field when the field is not a whole number of cells. A cell is blocked when the
-robot's footprint (length along x, yaw 0) centred on it leaves the field or overlaps a known obstacle or an
-extra box (an enemy).
+A cell is addressed as (row, col): row counts up along y, col along x, from the grid's lower-left corner.
+By default the grid holds as many whole cells as fit in the field and is centred in it (``align="centre"``) or
+starts at the field's lower-left corner (``align="lower_left"``); ``origin`` (the map-frame corner of cell (0, 0))
+and ``cells`` (rows, cols) fix it explicitly, e.g. to keep the nominal 8 x 5 grid on a ROS map that decodes a
+few centimetres short. A cell is blocked when the robot's footprint (length along x, yaw 0) centred on it leaves
+the field or overlaps a known obstacle or an extra box (an enemy).
 """
 
 from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from enum import StrEnum
 from functools import cached_property
 
 import numpy as np
 
+from sim2real.core.checks import one_of, positive, within
 from sim2real.world.arena import Arena, ArenaError
 from sim2real.world.geometry import box_corners, convex_polygons_overlap
 
@@ -22,6 +26,15 @@ Cell = tuple[int, int]
 #: Action index -> (d_row, d_col): 0 east (+x), 1 north (+y), 2 west (-x), 3 south (-y).
 MOVES: tuple[Cell, ...] = ((0, 1), (1, 0), (0, -1), (-1, 0))
 MOVE_NAMES: tuple[str, ...] = ("east", "north", "west", "south")
+#: Most cells a grid may have: set-up (free cells, the oracle's visibility map) costs about 0.1 ms per cell.
+MAX_CELLS = 100_000
+
+
+class GridAlign(StrEnum):
+    """``arena.grid_align``: where a grid without an explicit origin sits in the field."""
+
+    centre = "centre"
+    lower_left = "lower_left"
 
 
 @dataclass(frozen=True)
@@ -29,34 +42,53 @@ class Grid:
     """Cells of ``cell_size`` metres over ``arena``, blocked for a ``footprint`` (length x width, metres) robot.
 
     ``extra_boxes`` are corner arrays (4, 2) of further obstacles, for example the enemy robots of a case.
+    ``origin`` (map frame, metres) and ``cells`` (n_rows, n_cols) fix the grid's placement and size; None derives
+    them from the field (whole cells that fit, placed by ``align``: a :class:`GridAlign`). ``slack``: a field
+    up to this fraction of a cell short of another whole cell still gets it (a map a pixel or two short).
     """
 
     arena: Arena
     cell_size: float
     footprint: tuple[float, float]
     extra_boxes: tuple[np.ndarray, ...] = ()
+    origin: tuple[float, float] | None = None
+    cells: tuple[int, int] | None = None
+    align: GridAlign = GridAlign.centre
+    slack: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.cell_size <= 0:
-            raise ArenaError(f"arena.cell_size = {self.cell_size} must be positive (metres)")
+        positive("arena.cell_size", self.cell_size, error=ArenaError)
+        one_of("arena.grid_align", self.align, GridAlign, error=ArenaError)
+        within("arena.grid_slack", self.slack, 0.0, 1.0, open_high=True, error=ArenaError)
         if self.n_rows < 1 or self.n_cols < 1:
             raise ArenaError(
-                f"arena.cell_size = {self.cell_size} m is larger than the {self.arena.width} x "
-                f"{self.arena.height} m field"
+                f"arena.cell_size = {self.cell_size} m is larger than the {self.arena.width:g} x "
+                f"{self.arena.height:g} m field"
+            )
+        if self.n_rows * self.n_cols > MAX_CELLS:
+            smallest = float(np.sqrt(self.arena.width * self.arena.height / MAX_CELLS))
+            raise ArenaError(
+                f"arena.cell_size = {self.cell_size} m gives {self.n_rows} x {self.n_cols} = "
+                f"{self.n_rows * self.n_cols:,} cells on the {self.arena.width:.6g} x {self.arena.height:.6g} m "
+                f"field; at most {MAX_CELLS:,} are supported (arena.cell_size >= {smallest:.3g} m here)"
             )
         if not self.free.any():
             raise ArenaError(
                 f"arena.cell_size = {self.cell_size} m leaves no free cell for a "
-                f"{self.footprint[0]} x {self.footprint[1]} m robot"
+                f"{self.footprint[0]} x {self.footprint[1]} m robot in {self.describe()}"
             )
 
     @property
     def n_cols(self) -> int:
-        return int(np.floor(self.arena.width / self.cell_size + 1e-9))
+        if self.cells is not None:
+            return int(self.cells[1])
+        return int(np.floor(self.arena.width / self.cell_size + self.slack + 1e-9))
 
     @property
     def n_rows(self) -> int:
-        return int(np.floor(self.arena.height / self.cell_size + 1e-9))
+        if self.cells is not None:
+            return int(self.cells[0])
+        return int(np.floor(self.arena.height / self.cell_size + self.slack + 1e-9))
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -64,10 +96,25 @@ class Grid:
 
     @cached_property
     def _offset(self) -> tuple[float, float]:
+        """Map-frame corner (x, y) of cell (0, 0), metres."""
+        if self.origin is not None:
+            return (float(self.origin[0]), float(self.origin[1]))
         b = self.arena.bounds
+        if self.align == "lower_left":
+            return (b.x_min, b.y_min)
         return (
             b.x_min + 0.5 * (self.arena.width - self.n_cols * self.cell_size),
             b.y_min + 0.5 * (self.arena.height - self.n_rows * self.cell_size),
+        )
+
+    def describe(self) -> str:
+        """The grid as a user sees it in an error message: size, cells, origin and the field it covers."""
+        ox, oy = self._offset
+        b = self.arena.bounds
+        return (
+            f"the {self.n_cols} x {self.n_rows} grid (cols x rows) of {self.cell_size:g} m cells with cell (0, 0)'s "
+            f"lower-left corner at ({ox:.3f}, {oy:.3f}) on the field x {b.x_min:.3f}..{b.x_max:.3f}, "
+            f"y {b.y_min:.3f}..{b.y_max:.3f} m"
         )
 
     def centre(self, cell: Cell) -> tuple[float, float]:

@@ -1,0 +1,164 @@
+"""The run's tables on disk: append-only CSV tables (fixed columns) and JSON-lines logs, flushed per row and cut
+back to a checkpointed size, and the checked reader of a CSV table (what plotting and the tests read with)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+
+def format_cell(value: Any) -> Any:
+    """CSV text of one value: NaN and None as empty cells, bools as 0/1, floats rounded to 1 µs / 1e-6."""
+    if value is None:
+        return ""
+    if isinstance(value, bool | np.bool_):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        value = float(value)
+        return "" if math.isnan(value) else round(value, 6)
+    return value
+
+
+class _AppendedFile:
+    """The size and closing of an append-only log whose open text file is ``self._file``."""
+
+    _file: Any
+
+    def size_bytes(self) -> int:
+        """Bytes written so far (flushed first): what a checkpoint records to cut the file back to."""
+        self._file.flush()
+        return self._file.tell()
+
+    def close(self) -> None:
+        self._file.close()
+
+
+class CsvTable(_AppendedFile):
+    """One CSV file with a header row; :meth:`write` appends and flushes a row.
+
+    Args:
+        path: the file.
+        columns: the header, in order; every row must have exactly these keys.
+        resume_bytes: None to start a new file; else keep the first ``resume_bytes`` bytes (a checkpointed size:
+            header plus whole rows) and append after them, dropping any rows written after that checkpoint.
+    """
+
+    def __init__(self, path: Path, columns: Sequence[str], resume_bytes: int | None = None) -> None:
+        self.path = Path(path)
+        self.columns = tuple(columns)
+        if resume_bytes is None:
+            self._file = self.path.open("w", newline="", encoding="utf-8")
+            self._writer = self._dict_writer()
+            self._writer.writeheader()
+            self._file.flush()
+        else:
+            truncate_file(self.path, resume_bytes)
+            self._file = self.path.open("a", newline="", encoding="utf-8")
+            self._writer = self._dict_writer()
+
+    def _dict_writer(self) -> csv.DictWriter:
+        # lineterminator "\n": the csv module's default is "\r\n", which most tools show as a stray "\r"
+        return csv.DictWriter(self._file, fieldnames=self.columns, extrasaction="raise", lineterminator="\n")
+
+    def write(self, row: Mapping[str, Any]) -> None:
+        """Append one row (keys must match the columns) and flush it to the OS."""
+        missing = set(self.columns) - set(row)
+        if missing:
+            raise KeyError(f"{self.path.name}: row lacks columns {sorted(missing)}")
+        self._writer.writerow({key: format_cell(value) for key, value in row.items()})
+        self._file.flush()
+
+
+def truncate_file(path: Path, size_bytes: int) -> None:
+    """Cut ``path`` back to ``size_bytes`` bytes; raises when it is shorter (rows would be missing)."""
+    actual = path.stat().st_size
+    if actual < size_bytes:
+        raise RuntimeError(f"{path} has {actual} bytes but the checkpoint recorded {size_bytes}: rows are missing")
+    with path.open("r+b") as file:
+        file.truncate(size_bytes)
+
+
+class JsonLines(_AppendedFile):
+    """An append-only JSON-lines file (one object per line, flushed), cut back like :class:`CsvTable`."""
+
+    def __init__(self, path: Path, resume_bytes: int | None = None) -> None:
+        self.path = Path(path)
+        if resume_bytes is not None:
+            truncate_file(self.path, resume_bytes)
+        self._file = self.path.open("a" if resume_bytes is not None else "w", encoding="utf-8")
+
+    def write(self, record: Mapping[str, Any]) -> None:
+        """Append one object; NaN and infinities become null (strict JSON)."""
+        clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in record.items()}
+        self._file.write(json.dumps(clean, allow_nan=False) + "\n")
+        self._file.flush()
+
+
+def finished_rows(path: Path) -> int:
+    """Complete data lines of a CSV file (header excluded; 0 when absent)."""
+    if not path.is_file():
+        return 0
+    with path.open("rb") as file:
+        return max(file.read().count(b"\n") - 1, 0)
+
+
+class TableError(ValueError):
+    """A run CSV that cannot be read as its schema says; the message names the file."""
+
+
+#: columns that hold text; every other column of a run CSV is parsed as numbers
+TEXT_COLUMNS = ("phase", "algo", "case", "backend", "outcome")
+
+
+def read_table(path: Path, columns: Sequence[str], numeric: Sequence[str], warn: list[str]) -> pd.DataFrame:
+    """Read one of a run's CSV files, checked against its ``columns``.
+
+    A last line without a newline (the run is still writing it) is dropped; rows whose ``numeric`` columns do not
+    parse are dropped. Both add a note to ``warn``. The other non-text columns are parsed as numbers (NaN where
+    empty or not a number).
+
+    Raises:
+        TableError: the file is unreadable, empty, or its header is not exactly ``columns`` (in any order).
+    """
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as err:
+        raise TableError(f"{path}: cannot be read ({err.strerror})") from err
+    if text and not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]
+        warn.append(f"{path}: dropped a half-written last line (the run may still be going)")
+    if not text.strip():
+        raise TableError(f"{path}: empty file")
+    rows = list(csv.reader(io.StringIO(text)))
+    header = [name.strip() for name in rows[0]]
+    missing = [c for c in columns if c not in header]
+    unknown = [c for c in header if c not in columns]
+    if missing or unknown:
+        raise TableError(f"{path}: columns do not match the schema (missing {missing}, unknown {unknown})")
+    body = [row for row in rows[1:] if row]
+    if ragged := [i + 2 for i, row in enumerate(body) if len(row) != len(header)]:
+        raise TableError(f"{path}: not a readable CSV (line {ragged[0]} has a different number of fields)")
+    return _coerce_numbers(pd.DataFrame(body, columns=header), path, columns, numeric, warn)
+
+
+def _coerce_numbers(
+    table: pd.DataFrame, path: Path, columns: Sequence[str], numeric: Sequence[str], warn: list[str]
+) -> pd.DataFrame:
+    for name in columns:
+        if name not in TEXT_COLUMNS:
+            table[name] = pd.to_numeric(table[name], errors="coerce")
+    bad = table[list(numeric)].isna().any(axis=1)
+    if bad.any():
+        warn.append(f"{path}: dropped {int(bad.sum())} row(s) with missing or non-numeric values")
+        table = table[~bad].reset_index(drop=True)
+    if "phase" in table:
+        table["phase"] = table["phase"].fillna("").str.strip()
+    return table
