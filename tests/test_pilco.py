@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import gymnasium as gym
 import numpy as np
 import pandas as pd
 import pytest
 import torch
+import yaml
 
 from sim2real.agents.pilco.agent import PilcoAgent, make_agent
 from sim2real.agents.pilco.model import DropoutDynamics, TransitionBatch, fit_model
@@ -302,6 +301,9 @@ def test_make_agent_rejects_an_env_whose_reward_it_does_not_know():
         make_agent(PilcoParams(), LineWorld(), seed=0)
 
 
-def test_params_round_trip_through_the_state_dict():
+def test_the_checkpointed_params_are_plain_values_that_rebuild_the_params():
     _, agent = _trained_tiny_agent()
-    assert agent.state_dict()["params"] == dataclasses.asdict(agent.params)
+    stored = agent.state_dict()["params"]
+    assert yaml.safe_load(yaml.safe_dump(stored)) == stored  # plain YAML values: no enum classes in a checkpoint
+    assert type(stored["optimizer"]) is str and type(stored["relaxation"]) is str
+    assert PilcoParams(**stored) == agent.params

@@ -55,7 +55,7 @@ def line_problem(reward, termination=None, horizon: int = 10, step: float = 1.0)
         action_high=high,
         min_noise_std=1e-6,
     )
-    policy = Policy(1, 1, [4], discrete=False, action_low=low, action_high=high)
+    policy = Policy(1, 1, hidden=[4], discrete=False, action_low=low, action_high=high)
     settings = RolloutSettings(
         horizon=horizon,
         discount=1.0,

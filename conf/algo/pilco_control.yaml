@@ -9,7 +9,6 @@ train_episodes: 20
 random_episodes: 1
 dropout: 0.05
 model_iterations: 500         # 200 transitions per episode: more fit steps than the arena's 10
-policy_lr: 1.0e-2
 policy_iterations: 200
 policy_reset: false           # warm-start the policy: a smooth controller improves episode by episode
 policy_restarts: 1            # and search one fresh policy beside it: a warm start alone got stuck in 1 of 3 seeds
@@ -18,5 +17,4 @@ logit_bound: null
 particles: 30
 horizon: 60                   # 3 s of 0.05 s steps: long enough to swing up, well under the 200-step episode
 moment_matching: false        # particles spread over every start angle: no single Gaussian fits them
-crn_steps: 50
 novelty_lengthscale: 0.0      # a dense reward on continuous states needs no novelty prior

@@ -12,7 +12,10 @@ A check that fails raises ``error`` (ValueError unless the caller's layer has it
 from __future__ import annotations
 
 from collections.abc import Iterable, Sized
-from typing import Any
+from enum import StrEnum
+from typing import Any, TypeVar
+
+E = TypeVar("E", bound=StrEnum)
 
 
 def require(ok: bool, message: str, *, error: type[ValueError] = ValueError) -> None:
@@ -69,6 +72,14 @@ def one_of(key: str, value: Any, choices: Iterable[Any], *, error: type[ValueErr
     """``value`` is one of ``choices``."""
     options = list(choices)
     require(value in options, f"{key} = {value!r} must be one of {[str(c) for c in options]}", error=error)
+
+
+def as_choice(key: str, value: Any, choices: type[E], *, error: type[ValueError] = ValueError) -> E:
+    """``value`` as a member of the StrEnum ``choices`` (config gives members, Python callers may give strings)."""
+    try:
+        return choices(value)
+    except ValueError:
+        raise error(f"{key} = {value!r} must be one of {[str(c) for c in choices]}") from None
 
 
 def pair(

@@ -5,7 +5,8 @@ from __future__ import annotations
 import copy
 import dataclasses
 import time
-from typing import Any
+from enum import StrEnum
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -35,6 +36,16 @@ from sim2real.envs.model_task import ModelTask
 STATE_FORMAT = "sim2real.pilco/1"  #: tag of :meth:`PilcoAgent.state_dict`, found again by ``algo.init_from``
 
 
+class PolicyShape(NamedTuple):
+    """What every fresh policy of one agent looks like."""
+
+    n_inputs: int  #: scaled continuous state dims (+ class probabilities with categorical_inputs)
+    n_outputs: int  #: Discrete(n): n action probabilities; Box: the action's size
+    discrete: bool
+    action_low: torch.Tensor | None  #: (Da,) box bounds, env units; None for discrete actions
+    action_high: torch.Tensor | None
+
+
 class PilcoAgent:
     """Deep PILCO on a :class:`PilcoTask`.
 
@@ -59,10 +70,13 @@ class PilcoAgent:
         self.rng = np.random.default_rng(seed)
         n_cont, classes = len(task.continuous_dims), task.classes
         cat_in = sum(classes) if params.categorical_inputs else 0
-        if task.discrete:
-            self.n_actions, action_enc, low, high = int(task.action_space.n), int(task.action_space.n), None, None
+        space = task.action_space
+        self.n_actions: int | None  # Discrete(n): n; Box: None
+        low: torch.Tensor | None
+        high: torch.Tensor | None
+        if isinstance(space, gym.spaces.Discrete):
+            self.n_actions, action_enc, low, high = int(space.n), int(space.n), None, None
         else:
-            space = task.action_space
             self.n_actions, action_enc = None, int(np.prod(space.shape))
             low, high = torch.as_tensor(space.low).flatten(), torch.as_tensor(space.high).flatten()
         with torch.random.fork_rng(devices=[]):
@@ -76,7 +90,13 @@ class PilcoAgent:
                 params.class_input,
                 params.class_hidden,
             )
-        self._policy_shape = (n_cont + cat_in, self.n_actions or action_enc, task.discrete, low, high)
+        self.policy_shape = PolicyShape(
+            n_inputs=n_cont + cat_in,
+            n_outputs=self.n_actions or action_enc,
+            discrete=task.discrete,
+            action_low=low,
+            action_high=high,
+        )
         self.policy = self._new_policy()
         self.scaler = StateScaler(n_cont)
         if (bounds := task.scale_bounds()) is not None:
@@ -115,9 +135,9 @@ class PilcoAgent:
         """A move for ``obs``: random during the first ``random_episodes`` training episodes, then the policy."""
         if explore and len(self.episodes) < self.params.random_episodes:
             space = self.task.action_space
-            if self.task.discrete:
-                return int(self.rng.integers(space.n))
-            return self.rng.uniform(space.low, space.high).astype(space.dtype)
+            if isinstance(space, gym.spaces.Discrete):
+                return int(self.rng.integers(int(space.n)))
+            return np.asarray(self.rng.uniform(space.low, space.high), dtype=space.dtype)
         with torch.no_grad():
             out = self.policy(self._policy_input(obs))[0]
         if not self.task.discrete:
@@ -158,7 +178,8 @@ class PilcoAgent:
     def _state(self) -> dict[str, Any]:
         return {
             "format": STATE_FORMAT,
-            "params": dataclasses.asdict(self.params),
+            # plain values (choices as their strings): a checkpoint does not depend on the enum classes
+            "params": {k: str(v) if isinstance(v, StrEnum) else v for k, v in dataclasses.asdict(self.params).items()},
             "model": self.model.state_dict(),
             "policy": self.policy.state_dict(),
             "scaler": self.scaler.state_dict(),
@@ -311,9 +332,11 @@ class PilcoAgent:
         k = self.params.particles
         if self.start_kind == "task":
             sampler = self.task.start_sampler("task")
+            if sampler is None:
+                raise ValueError(f"the task {self.task.model.name!r} supplies no start sampler")
             obs = torch.as_tensor(sampler(k, self.generator), dtype=torch.float32).reshape(k, -1)
-            cont, classes = self.task.split(obs.numpy())
-            return torch.as_tensor(cont), torch.as_tensor(classes)
+            sampled_cont, sampled_classes = self.task.split(obs.numpy())
+            return torch.as_tensor(sampled_cont), torch.as_tensor(sampled_classes)
         observed = np.stack([ep["obs"][0] for ep in self.episodes])
         cont, classes = (torch.as_tensor(a) for a in self.task.split(observed))
         if self.start_kind == "observed":
@@ -328,19 +351,19 @@ class PilcoAgent:
 
     def _new_policy(self) -> Policy:
         """A fresh policy, initialised from the agent's torch generator (not the global RNG)."""
-        n_in, n_out, discrete, low, high = self._policy_shape
+        shape = self.policy_shape
         seed = int(torch.randint(2**62, (1,), generator=self.generator))
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
             return Policy(
-                n_in,
-                n_out,
-                self.params.policy_hidden,
-                discrete,
-                low,
-                high,
-                self.params.logit_bound,
-                self.params.policy_input_gain,
+                shape.n_inputs,
+                shape.n_outputs,
+                hidden=self.params.policy_hidden,
+                discrete=shape.discrete,
+                action_low=shape.action_low,
+                action_high=shape.action_high,
+                logit_bound=self.params.logit_bound,
+                input_gain=self.params.policy_input_gain,
             )
 
     def _novelty_prior(self) -> NoveltyPrior | None:
@@ -381,7 +404,9 @@ class PilcoAgent:
 
     def _action_encoding(self, actions: np.ndarray) -> torch.Tensor:
         if self.task.discrete:
-            return torch.nn.functional.one_hot(torch.as_tensor(actions, dtype=torch.int64), self.n_actions).float()
+            return torch.nn.functional.one_hot(
+                torch.as_tensor(actions, dtype=torch.int64), self.policy_shape.n_outputs
+            ).float()
         return self.policy.scaled_action(torch.as_tensor(actions, dtype=torch.float32).reshape(len(actions), -1))
 
     def _policy_input(self, obs: np.ndarray) -> torch.Tensor:

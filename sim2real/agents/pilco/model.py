@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, field
+from typing import cast
 
 import torch
 from torch import nn
@@ -40,6 +41,9 @@ class DropoutDynamics(nn.Module):
     ``delta_mean`` / ``delta_std`` (buffers) map the network's normalised delta to state units; they are refitted
     to the data set before every model fit.
     """
+
+    delta_mean: torch.Tensor  #: (Dc,) state units
+    delta_std: torch.Tensor  #: (Dc,) state units
 
     def __init__(
         self,
@@ -167,7 +171,10 @@ def fit_model(
     backup = {k: v.detach().clone() for k, v in model.state_dict().items()}
     with torch.no_grad():
         model.delta_mean.copy_(data.deltas.mean(0))
-        model.delta_std.copy_(data.deltas.std(0, correction=0).clamp(min=1e-2) if len(data.deltas) > 1 else 1.0)
+        if len(data.deltas) > 1:
+            model.delta_std.copy_(data.deltas.std(0, correction=0).clamp(min=1e-2))
+        else:
+            model.delta_std.fill_(1.0)
     skipped, last = 0, None
     model.train()
     for _ in range(iterations):
@@ -242,7 +249,7 @@ def freeze_dynamics(
     with torch.no_grad():
         inv = 1.0 / scale
         n_cont = centre.shape[0]
-        first = model.hidden_layers[0]
+        first = cast(nn.Linear, model.hidden_layers[0])
         w, b = first.weight.detach(), first.bias.detach()
         w_state = w[:, :n_cont] * inv
         bias = b - w_state @ centre
@@ -251,15 +258,19 @@ def freeze_dynamics(
         if discrete_actions:
             action_w = w_action.T.contiguous()  # (n, h): the first-layer term of each action
         else:
+            if action_low is None or action_high is None:
+                raise ValueError("a box action needs action_low and action_high")
             gain = 2.0 / (action_high - action_low)
             action_w = (w_action * gain).contiguous()
             bias = bias + w_action @ (-action_low * gain - 1.0)
-        hidden = [(layer.weight.detach().clone(), layer.bias.detach().clone()) for layer in model.hidden_layers[1:]]
+        hidden = [
+            (layer.weight.detach().clone(), layer.bias.detach().clone()) for layer in _linears(model.hidden_layers)[1:]
+        ]
         std, mean = model.delta_std, model.delta_mean
         delta_w = model.delta_head.weight.detach() * std.unsqueeze(1)
         delta_b = model.delta_head.bias.detach() * std + mean
         observe = []
-        for i, layer in enumerate(model.class_layers):
+        for i, layer in enumerate(_linears(model.class_layers)):
             lw, lb = layer.weight.detach(), layer.bias.detach()
             if i == 0:
                 lw = lw * inv
@@ -280,3 +291,8 @@ def freeze_dynamics(
             classes=list(model.classes),
             class_from_transition=not model.observes_state,
         )
+
+
+def _linears(layers: nn.ModuleList) -> list[nn.Linear]:
+    """The linear layers of a model's ModuleList (typed)."""
+    return [cast(nn.Linear, layer) for layer in layers]

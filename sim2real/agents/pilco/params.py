@@ -2,16 +2,57 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 
-RELAXATIONS = ("expectation", "gumbel")
-COVARIANCES = ("full", "diag")
-CLASS_INPUTS = ("next_state", "transition")
-EXECUTIONS = ("greedy", "sample")
-OPTIMIZERS = ("adam", "cmaes")
+from sim2real.core.checks import as_choice, at_least, non_negative, one_of, positive, require, within
+
+
+class Relaxation(StrEnum):
+    """How a rollout treats discrete actions: the exact expectation over them, or Gumbel-softmax samples."""
+
+    expectation = "expectation"
+    gumbel = "gumbel"
+
+
+class Covariance(StrEnum):
+    """Moment matching's particle covariance: full (Cholesky) or diagonal."""
+
+    full = "full"
+    diag = "diag"
+
+
+class ClassInput(StrEnum):
+    """What the categorical heads read: the predicted next state, or the transition net's features."""
+
+    next_state = "next_state"
+    transition = "transition"
+
+
+class Execution(StrEnum):
+    """Training moves: the policy's most likely action, or a sample from it."""
+
+    greedy = "greedy"
+    sample = "sample"
+
+
+class Optimizer(StrEnum):
+    """Policy search: gradient ascent through the rollout, or pycma's CMA-ES."""
+
+    adam = "adam"
+    cmaes = "cmaes"
+
+
+class StartDistribution(StrEnum):
+    """Where planned rollouts start: observed resets, a Gaussian fitted to them, or the task's own sampler."""
+
+    observed = "observed"
+    gaussian = "gaussian"
+    task = "task"
+
+
+#: ``algo.compile`` (a string, as YAML reads ``true`` / ``false`` as booleans)
 COMPILE_MODES = ("auto", "true", "false")
-START_DISTRIBUTIONS = ("observed", "gaussian", "task")
 
 
 @dataclass
@@ -43,7 +84,7 @@ class PilcoParams:
     min_noise_std: float = 1e-3  #: lower bound of the learned aleatoric std, normalised units
     #: what the categorical heads read: the predicted next continuous state (an observation model, as N_E
     #: depends on the position only) or the transition net's (state, action) features (plain Deep PILCO)
-    class_input: str = "next_state"
+    class_input: ClassInput = ClassInput.next_state
     class_hidden: list[int] = field(default_factory=lambda: [64, 64])  #: observation net widths (next_state)
 
     # --- policy ---
@@ -57,14 +98,16 @@ class PilcoParams:
     keep_incumbent: bool = True
     logit_bound: float | None = 3.0  #: policy logits = b tanh(raw / b), keeps the softmax from saturating
     policy_input_gain: float = 5.0  #: multiplies the scaled state (about [-1, 1]) before the policy network
-    execution: str = "greedy"  #: training moves: greedy (argmax) or sample from the policy
-    relaxation: str = "expectation"  #: discrete actions: exact expectation over actions, or gumbel (straight-through)
+    execution: Execution = Execution.greedy  #: training moves: greedy (argmax) or sample from the policy
+    relaxation: Relaxation = (
+        Relaxation.expectation
+    )  #: discrete actions: exact expectation over actions, or gumbel (straight-through)
     gumbel_temperature: float = 0.5
 
     # --- policy search ---
     #: adam: gradient ascent through the rollout; cmaes: pycma's CMA-ES on the flattened policy parameters, each
     #: generation's population evaluated as one batched rollout on common random numbers
-    optimizer: str = "adam"
+    optimizer: Optimizer = Optimizer.adam
     cmaes_popsize: int | None = None  #: candidates per generation; null = pycma's 4 + 3 ln(n parameters)
     cmaes_sigma0: float = 0.5  #: initial step size, policy-parameter units
     cmaes_generations: int = 30  #: generations per episode (all restarts together)
@@ -81,9 +124,9 @@ class PilcoParams:
     discount: float = 1.0
     #: where rollouts start: the observed resets, a Gaussian fitted to them, the task's own sampler (task);
     #: null = the task's choice (ModelTask.start)
-    start_distribution: str | None = None
+    start_distribution: StartDistribution | None = None
     moment_matching: bool = True
-    covariance: str = "full"  #: full (Cholesky) or diag
+    covariance: Covariance = Covariance.full  #: full (Cholesky) or diag
     jitter: float = 1e-6  #: added to the moment-matched covariance diagonal, raw state units squared
     max_jitter_tries: int = 5  #: each retry multiplies the jitter by 10
     crn_steps: int = 50  #: M: optimiser steps (or CMA-ES generations) sharing noise, dropout masks and starts
@@ -109,57 +152,37 @@ class PilcoParams:
 
     def __post_init__(self) -> None:
         self.compile = str(self.compile).lower()
-        _check(self.name == "pilco", f"algo.name = {self.name!r} must be 'pilco'")
-        _check(self.train_episodes >= 1, f"algo.train_episodes = {self.train_episodes} must be at least 1")
-        _check(self.random_episodes >= 1, f"algo.random_episodes = {self.random_episodes} must be at least 1")
-        _check(0.0 <= self.dropout < 1.0, f"algo.dropout = {self.dropout} must lie in [0, 1)")
+        self.class_input = as_choice("algo.class_input", self.class_input, ClassInput)
+        self.execution = as_choice("algo.execution", self.execution, Execution)
+        self.relaxation = as_choice("algo.relaxation", self.relaxation, Relaxation)
+        self.optimizer = as_choice("algo.optimizer", self.optimizer, Optimizer)
+        self.covariance = as_choice("algo.covariance", self.covariance, Covariance)
+        if self.start_distribution is not None:
+            self.start_distribution = as_choice("algo.start_distribution", self.start_distribution, StartDistribution)
+        one_of("algo.name", self.name, ["pilco"])
+        for key in ("train_episodes", "random_episodes", "model_iterations", "policy_iterations", "model_batch"):
+            at_least(f"algo.{key}", getattr(self, key), 1)
+        for key in ("crn_steps", "cmaes_generations", "workers", "novelty_capacity"):
+            at_least(f"algo.{key}", getattr(self, key), 1)
+        at_least("algo.particles", self.particles, 2)  # moment matching needs two
+        within("algo.dropout", self.dropout, 0.0, 1.0, open_high=True)
         for key in ("hidden", "class_hidden", "policy_hidden"):
             sizes = list(getattr(self, key))
-            _check(len(sizes) >= 1 and min(sizes) >= 1, f"algo.{key} = {sizes} must be positive layer sizes")
-        positive = ("policy_input_gain", "model_lr", "policy_lr", "gumbel_temperature", "grad_clip", "min_noise_std")
-        for key in (*positive, "cmaes_sigma0"):
-            value = getattr(self, key)
-            _check(value > 0 and math.isfinite(value), f"algo.{key} = {value} must be positive and finite")
-        at_least_one = ("model_iterations", "policy_iterations", "model_batch", "particles", "crn_steps")
-        for key in (*at_least_one, "cmaes_generations", "workers", "novelty_capacity"):
-            _check(getattr(self, key) >= 1, f"algo.{key} = {getattr(self, key)} must be at least 1")
-        for key in ("cmaes_restarts", "policy_restarts"):
-            _check(getattr(self, key) >= 0, f"algo.{key} = {getattr(self, key)} must be >= 0")
-        _check(
-            self.cmaes_popsize is None or self.cmaes_popsize >= 2,
-            f"algo.cmaes_popsize = {self.cmaes_popsize} must be >= 2 or null",
-        )
-        _check(self.novelty_lengthscale >= 0, f"algo.novelty_lengthscale = {self.novelty_lengthscale} must be >= 0")
-        _check(self.logit_bound is None or self.logit_bound > 0, f"algo.logit_bound = {self.logit_bound} must be > 0")
+            require(len(sizes) >= 1 and min(sizes) >= 1, f"algo.{key} = {sizes} must be positive layer sizes")
+        for key in ("policy_input_gain", "model_lr", "policy_lr", "gumbel_temperature", "grad_clip", "min_noise_std"):
+            positive(f"algo.{key}", getattr(self, key))
+        positive("algo.cmaes_sigma0", self.cmaes_sigma0)
+        positive("algo.logit_bound", self.logit_bound, optional=True)
+        at_least("algo.cmaes_popsize", self.cmaes_popsize, 2, optional=True)
+        at_least("algo.horizon", self.horizon, 1, optional=True)
+        at_least("algo.data_episodes", self.data_episodes, 1, optional=True)
+        for key in ("cmaes_restarts", "policy_restarts", "novelty_decay_episodes", "max_jitter_tries"):
+            non_negative(f"algo.{key}", getattr(self, key))
+        for key in ("novelty_lengthscale", "weight_decay", "jitter"):
+            non_negative(f"algo.{key}", getattr(self, key))
         for key in ("novelty_optimism", "novelty_optimism_start"):
-            _check(0 <= getattr(self, key) <= 1, f"algo.{key} = {getattr(self, key)} must lie in [0, 1]")
-        _check(self.novelty_decay_episodes >= 0, f"algo.novelty_decay_episodes = {self.novelty_decay_episodes} < 0")
-        _check(self.weight_decay >= 0, f"algo.weight_decay = {self.weight_decay} must be non-negative")
-        _check(self.jitter >= 0, f"algo.jitter = {self.jitter} must be non-negative")
-        _check(self.max_jitter_tries >= 0, f"algo.max_jitter_tries = {self.max_jitter_tries} must be >= 0")
-        _check(0 < self.discount <= 1, f"algo.discount = {self.discount} must lie in (0, 1]")
-        _check(self.horizon is None or self.horizon >= 1, f"algo.horizon = {self.horizon} must be >= 1 or null")
-        _check(
-            self.data_episodes is None or self.data_episodes >= 1,
-            f"algo.data_episodes = {self.data_episodes} must be >= 1 or null",
-        )
-        _check(self.particles >= 2, f"algo.particles = {self.particles} must be at least 2 (moment matching)")
-        _choice("relaxation", self.relaxation, RELAXATIONS)
-        _choice("covariance", self.covariance, COVARIANCES)
-        _choice("class_input", self.class_input, CLASS_INPUTS)
-        _choice("execution", self.execution, EXECUTIONS)
-        _choice("optimizer", self.optimizer, OPTIMIZERS)
-        _choice("compile", self.compile, COMPILE_MODES)
-        if self.start_distribution is not None:
-            _choice("start_distribution", self.start_distribution, START_DISTRIBUTIONS)
-        _check(bool(str(self.compile_cache).strip()), "algo.compile_cache must be a directory path")
-        _check(self.init_from is not None or not self.init_model, "algo.init_model = true needs algo.init_from")
-
-
-def _choice(key: str, value: str, choices: tuple[str, ...]) -> None:
-    _check(value in choices, f"algo.{key} = {value!r} must be one of {choices}")
-
-
-def _check(condition: bool, message: str) -> None:
-    if not condition:
-        raise ValueError(message)
+            within(f"algo.{key}", getattr(self, key), 0.0, 1.0)
+        within("algo.discount", self.discount, 0.0, 1.0, open_low=True)
+        one_of("algo.compile", self.compile, COMPILE_MODES)
+        require(bool(str(self.compile_cache).strip()), "algo.compile_cache must be a directory path")
+        require(self.init_from is not None or not self.init_model, "algo.init_model = true needs algo.init_from")

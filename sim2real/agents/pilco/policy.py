@@ -17,6 +17,10 @@ from torch import nn
 class StateScaler(nn.Module):
     """Affine map of the continuous state to roughly [-1, 1]: (s - centre) / scale; fixed once set."""
 
+    centre: torch.Tensor  #: (Dc,) raw state units
+    scale: torch.Tensor  #: (Dc,) raw state units per scaled unit
+    ready: torch.Tensor  #: () bool: set from data or bounds
+
     def __init__(self, n_continuous: int):
         super().__init__()
         self.register_buffer("centre", torch.zeros(n_continuous))
@@ -87,10 +91,14 @@ class Policy(nn.Module):
     Inputs are the scaled state (and class probabilities), multiplied by ``input_gain`` before the first layer.
     """
 
+    action_low: torch.Tensor  #: (Da,) env units
+    action_high: torch.Tensor  #: (Da,) env units
+
     def __init__(
         self,
         n_inputs: int,
         n_outputs: int,
+        *,
         hidden: list[int],
         discrete: bool,
         action_low: torch.Tensor | None = None,

@@ -97,12 +97,12 @@ def adam_search(
 ) -> SearchStats:
     """``iterations`` Adam steps of gradient ascent on J (total-norm clipping); non-finite steps are skipped."""
     stats = SearchStats()
-    noise = None
+    noise = draw_noise()
     start = time.perf_counter()
     for it in range(iterations):
         if it == 1:
             stats.first_step_s = time.perf_counter() - start
-        if it % crn_steps == 0:
+        if it > 0 and it % crn_steps == 0:
             noise = draw_noise()
         value, result = gradient_step(
             policy=policy, optimiser=optimiser, evaluate=evaluate, noise=noise, grad_clip=grad_clip
@@ -169,9 +169,12 @@ def cmaes_search(
     stats = SearchStats()
     x0 = policy.flat().double().numpy()
     popsize = settings.popsize or default_popsize(len(x0))
-    noise, generation, best = None, 0, (-math.inf, x0)
+    noise: CommonNoise | None = None
+    generation, best = 0, (-math.inf, x0)
 
     def score(vectors: np.ndarray) -> np.ndarray:
+        if noise is None:
+            raise RuntimeError("CMA-ES scored candidates before drawing its common noise")
         objective, result = score_candidates(policy=policy, evaluate=evaluate, vectors=vectors, noise=noise)
         stats.count(result)
         stats.evaluations += len(vectors)

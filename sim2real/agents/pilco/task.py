@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import gymnasium as gym
 import numpy as np
 
+from sim2real.envs.arena_env import ArenaEnv
 from sim2real.envs.model_task import ModelTask, StartSampler, arena_model_task
 
 
@@ -27,7 +28,7 @@ class PilcoTask:
     """
 
     observation_space: gym.spaces.Box
-    action_space: gym.spaces.Space
+    action_space: gym.spaces.Discrete | gym.spaces.Box
     model: ModelTask
     state_dims: list[int] | None = None
     class_prior: list[np.ndarray] | None = None
@@ -114,14 +115,25 @@ class PilcoTask:
                 raise ValueError(f"ModelTask.state_scale {self.model.state_scale} must be (low, high) with Dc each")
             return low, high
         space = self.observation_space
-        low, high = space.low[self.continuous_dims], space.high[self.continuous_dims]
-        return (low, high) if np.all(np.isfinite(low)) and np.all(np.isfinite(high)) else None
+        low_b, high_b = space.low[self.continuous_dims], space.high[self.continuous_dims]
+        return (low_b, high_b) if np.all(np.isfinite(low_b)) and np.all(np.isfinite(high_b)) else None
 
 
 def task_for_env(env: gym.Env, model: ModelTask, state_dims: list[int] | None = None) -> PilcoTask:
     """Deep PILCO's view of ``env`` with the model task ``model`` (``state_dims``: algo.observation_dims)."""
+    observation_space, action_space = _spaces(env)
+    return PilcoTask(observation_space, action_space, model, state_dims)
+
+
+def _spaces(env: gym.Env) -> tuple[gym.spaces.Box, gym.spaces.Discrete | gym.spaces.Box]:
+    """``env``'s observation and action spaces, checked to be the kinds Deep PILCO takes."""
     base = env.unwrapped
-    return PilcoTask(base.observation_space, base.action_space, model, state_dims)
+    observation_space, action_space = base.observation_space, base.action_space
+    if not isinstance(observation_space, gym.spaces.Box):
+        raise ValueError(f"Deep PILCO needs a 1-D Box observation space, got {observation_space}")
+    if not isinstance(action_space, gym.spaces.Discrete | gym.spaces.Box):
+        raise ValueError(f"Deep PILCO needs a Discrete or Box action space, got {action_space}")
+    return observation_space, action_space
 
 
 def arena_task(
@@ -133,8 +145,11 @@ def arena_task(
     ``start_optimism`` (default ``optimism``) is the same for the first learning episode.
     """
     base = env.unwrapped
-    model = arena_model_task(env)
-    count_dim = base.observation_space.shape[0] - 1
+    if not isinstance(base, ArenaEnv):
+        raise TypeError(f"arena_task needs an ArenaEnv, got {type(base).__name__}")
+    observation_space, action_space = _spaces(base)
+    model = arena_model_task(base)
+    count_dim = observation_space.shape[0] - 1
     dims = list(model.state_dims or []) if state_dims is None else list(state_dims)
     if count_dim not in dims:
         raise ValueError(f"algo.observation_dims = {dims} must include N_E (index {count_dim}), the reward's input")
@@ -145,12 +160,12 @@ def arena_task(
         q[target] += weight
         return q
 
-    start = np.full(base.observation_space.shape[0], -1.0, dtype=np.float32)
+    start = np.full(observation_space.shape[0], -1.0, dtype=np.float32)
     start[:2] = base.world.case.start
     start[count_dim] = 0.0  # N_E at the reset is not in steps.csv; the paper's start zones see no enemy
     return PilcoTask(
-        base.observation_space,
-        base.action_space,
+        observation_space,
+        action_space,
         model,
         dims,
         [prior(optimism)],
@@ -160,5 +175,5 @@ def arena_task(
 
 
 def is_arena_env(env: gym.Env) -> bool:
-    base = env.unwrapped
-    return all(hasattr(base, name) for name in ("world", "target", "slots", "episode_length"))
+    """Whether ``env`` (possibly wrapped) is the built-in arena, whose task Deep PILCO builds itself."""
+    return isinstance(env.unwrapped, ArenaEnv)
