@@ -44,53 +44,33 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
 
 
 def run_own_loop(case: str, backend: str, seed: int, episodes: int, tests: int, overrides: dict) -> dict[str, Any]:
-    """One run with a minimal loop equal to the runner's: train episodes (explore, learn), then greedy tests."""
+    """One run in process through the runner's own episode loop (``run_episode``), seeded as sim2real-train seeds:
+    train episodes (explore, learn), then greedy tests; no files written."""
     import torch
 
     from sim2real.agents.pilco.agent import make_agent
     from sim2real.agents.pilco.params import PilcoParams
     from sim2real.experiment.factory import build_arena_env
+    from sim2real.experiment.runner.episode import run_episode
+    from sim2real.experiment.runner.seeding import seed_everything
 
     torch.set_num_threads(1)
     torch.set_flush_denormal(True)  # as sim2real-train does (torch_flush_denormal)
-    torch.manual_seed(seed)
     env = build_arena_env(case=case, backend=backend)
+    seed_everything(seed)  # after the env, before the agent: the order of sim2real-train's factory
     optimal = env.oracle.reward
     agent = make_agent(PilcoParams(**overrides), env, seed)
-    rewards, compute, nan_seen, compile_s = [], [], False, 0.0
-    env.reset(seed=seed)
-
-    cpu = []
-
-    def episode(explore: bool) -> tuple[float, float]:
-        obs, _ = env.reset()
-        total, spent = 0.0, 0.0
-        for _ in range(env.episode_length):
-            start = time.perf_counter()
-            action = agent.act(obs, explore)
-            spent += time.perf_counter() - start
-            next_obs, reward, terminated, truncated, _ = env.step(action)
-            total += reward
-            if explore:
-                agent.observe(obs, action, reward, next_obs, terminated, truncated)
-            obs = next_obs
-            if terminated or truncated:
-                break
-        return total, spent
-
-    for _ in range(episodes):
-        reward, spent = episode(True)
-        start, cpu_start = time.perf_counter(), time.process_time()
-        info = agent.end_episode()
-        spent += time.perf_counter() - start
-        cpu_spent = time.process_time() - cpu_start
+    rewards, compute, cpu, nan_seen, compile_s = [], [], [], False, 0.0
+    for episode in range(episodes):
+        result = run_episode(env, agent, learn=True, seed=seed if episode == 0 else None)
+        info = result.diagnostics
         nan_seen |= any(isinstance(v, float) and math.isnan(v) for k, v in info.items() if k.startswith("model_"))
         compile_s += float(info.get("compile_s", 0.0))
-        rewards.append(reward)
+        rewards.append(result.reward)
         if info.get("learned"):
-            compute.append(spent)
-            cpu.append(cpu_spent)
-    test = [episode(False)[0] for _ in range(tests)]
+            compute.append(result.compute_s)
+            cpu.append(result.compute_cpu_s)
+    test = [run_episode(env, agent, learn=False).reward for _ in range(tests)]
     record = run_result(case, seed, optimal, rewards, test, compute)
     return {**record, "cpu_s": cpu, "nan": nan_seen, "compile_s": round(compile_s, 2)}
 

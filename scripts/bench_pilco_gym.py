@@ -7,13 +7,16 @@ Usage::
     .venv/bin/python scripts/bench_pilco_gym.py --tasks cartpole --preset-cartpole pilco_balance --verbose
 
 Presets: Pendulum ``algo=pilco_control``, CartPole ``algo=pilco_balance`` (``--preset-<task>``); ``--set`` applies to
-both. Per task and seed: ``--episodes-<task>`` training episodes with the env's own reward and time limit (Pendulum 200
-steps, CartPole up to 500); the first ``random_episodes`` act at random. After every learning episode the greedy
-policy is tested from 10 fixed starts (``reset(seed=10_000 + i)`` of a separate env): ``test_return`` is the mean
-return over them. A uniformly random policy is scored on the same starts (``random_return``). Per task:
+both. The envs are the ones ``sim2real-train task=<task>`` builds (``conf/task/<task>.yaml``) and every episode goes
+through the runner's own loop (``run_episode``). Per task and seed: ``--episodes-<task>`` training episodes with the
+env's own reward and time limit (Pendulum 200 steps, CartPole up to 500); the first ``random_episodes`` act at random.
+After every learning episode the greedy policy is tested from 10 fixed starts (``reset(seed=10_000 + i)`` of a
+separate env): ``test_return`` is the mean return over them. A uniformly random policy (``algo=random``) is scored
+on the same starts (``random_return``). Per task:
 ``episodes_to_threshold`` = the 1-based training episode after which the test return first reaches ``threshold``
 (null: never), ``test_return_final`` = the test return after the last episode, ``compute_s_per_episode_median`` =
-wall seconds of ``end_episode`` (model fit + policy search) per learning episode (CPU seconds beside it). The model
+wall seconds of the agent's calls (acting, the model fit, the policy search) per learning episode (CPU seconds
+beside it). The model
 tasks are :mod:`sim2real.envs.classic_control`. The last stdout line is one JSON object.
 """
 
@@ -30,79 +33,51 @@ from typing import Any
 import numpy as np
 import yaml
 
-#: env id, model task, default training episodes, the threshold of the issue's targets
+#: task config (conf/task/<name>.yaml), default training episodes, the return to reach, the Deep PILCO preset
 TASKS: dict[str, dict[str, Any]] = {
-    "pendulum": {
-        "env": "Pendulum-v1",
-        "model": "pendulum",
-        "episodes": 20,
-        "threshold": -200.0,
-        "preset": "pilco_control",
-    },
-    "cartpole": {
-        "env": "CartPole-v1",
-        "model": "cartpole",
-        "episodes": 10,
-        "threshold": 500.0,
-        "preset": "pilco_balance",
-    },
+    "pendulum": {"episodes": 20, "threshold": -200.0, "preset": "pilco_control"},
+    "cartpole": {"episodes": 10, "threshold": 500.0, "preset": "pilco_balance"},
 }
 TEST_STARTS = 10
 TEST_SEED = 10_000
 
 
-def episode_return(env, act, seed: int | None = None, on_step=None) -> float:
-    """One episode of ``act(obs) -> action``; ``on_step(obs, action, reward, next_obs, terminated, truncated)``."""
-    obs, _ = env.reset(seed=seed)
-    total, done = 0.0, False
-    while not done:
-        action = act(obs)
-        next_obs, reward, terminated, truncated, _ = env.step(action)
-        if on_step is not None:
-            on_step(obs, action, reward, next_obs, terminated, truncated)
-        total += float(reward)
-        obs, done = next_obs, terminated or truncated
-    return total
+def test_return(env, agent) -> float:
+    """Mean return of ``agent``'s greedy episodes (the runner's loop) over the fixed test starts."""
+    from sim2real.experiment.runner.episode import run_episode
 
-
-def test_return(env, act) -> float:
-    """Mean return over the fixed test starts."""
-    return float(np.mean([episode_return(env, act, seed=TEST_SEED + i) for i in range(TEST_STARTS)]))
+    return float(np.mean([run_episode(env, agent, learn=False, seed=TEST_SEED + i).reward for i in range(TEST_STARTS)]))
 
 
 def run_task(task: str, seed: int, episodes: int, params: dict[str, Any]) -> dict[str, Any]:
     """One seed of one task; returns its record."""
-    import gymnasium as gym
     import torch
 
     from sim2real.agents.pilco.agent import make_agent
     from sim2real.agents.pilco.params import PilcoParams
-    from sim2real.envs import classic_control
+    from sim2real.agents.random_agent import RandomAgent
+    from sim2real.envs.gym_task import TaskParams, load_model_task, make_task_env
+    from sim2real.experiment.config.presets import preset
+    from sim2real.experiment.runner.episode import run_episode
+    from sim2real.experiment.runner.seeding import seed_everything
 
     torch.set_num_threads(1)
-    torch.set_flush_denormal(True)
-    spec = TASKS[task]
-    env, test_env = gym.make(spec["env"]), gym.make(spec["env"])
-    agent = make_agent(PilcoParams(**params), env, seed, task=getattr(classic_control, spec["model"])())
-    test_env.action_space.seed(seed)
-    random_return = test_return(test_env, lambda obs: test_env.action_space.sample())
+    torch.set_flush_denormal(True)  # as sim2real-train does (torch_flush_denormal)
+    spec, config = TASKS[task], TaskParams(**preset("task", task))  # the env sim2real-train task=<task> builds
+    env, test_env = make_task_env(config), make_task_env(config)
+    seed_everything(seed)
+    agent = make_agent(PilcoParams(**params), env, seed, task=load_model_task(config))
+    random_return = test_return(test_env, RandomAgent(test_env.action_space, seed))
     returns, compute, cpu, train_returns, diagnostics = [], [], [], [], []
     for episode in range(episodes):
-        train_returns.append(
-            episode_return(
-                env,
-                lambda obs: agent.act(obs, explore=True),
-                seed=seed if episode == 0 else None,
-                on_step=agent.observe,
-            )
-        )
-        wall, clock = time.perf_counter(), time.process_time()
-        info = agent.end_episode()
+        result = run_episode(env, agent, learn=True, seed=seed if episode == 0 else None)
+        train_returns.append(result.reward)
+        info = result.diagnostics
         if not info.get("learned"):
             continue
-        compute.append(time.perf_counter() - wall)
-        cpu.append(time.process_time() - clock)
-        returns.append(test_return(test_env, lambda obs: agent.act(obs, explore=False)))
+        compute.append(result.compute_s)
+        cpu.append(result.compute_cpu_s)
+        returns.append(test_return(test_env, agent))
         keep = ("model_nll", "policy_objective_first", "policy_objective_last", "policy_kept_incumbent", "compile_s")
         diagnostics.append({k: round(float(info[k]), 3) for k in keep if k in info})
     first = next((i for i, r in enumerate(returns) if r >= spec["threshold"]), None)
@@ -137,13 +112,15 @@ def task_params(preset_name: str, overrides: dict[str, Any]) -> dict[str, Any]:
 
 
 def summarise(results: list[dict[str, Any]], tasks: list[str]) -> dict[str, Any]:
+    from sim2real.experiment.config.presets import preset
+
     summary: dict[str, Any] = {}
     for task in tasks:
         runs = [r for r in results if r["task"] == task and "error" not in r]
         compute = [c for r in runs for c in r["compute_s"]]
         cpu = [c for r in runs for c in r["cpu_s"]]
         summary[task] = {
-            "env": TASKS[task]["env"],
+            "env": preset("task", task)["env_id"],
             "seeds": len([r for r in results if r["task"] == task]),
             "threshold": TASKS[task]["threshold"],
             "test_return_final": [r["test_return_final"] for r in runs],

@@ -3,7 +3,8 @@
 Clocks (seconds):
 
 - ``compute_s``: wall time measured with ``time.perf_counter`` inside the agent's ``act``, ``observe`` and
-  ``end_episode``: deciding and learning.
+  ``end_episode``: deciding and learning (``compute_cpu_s``: the process's CPU time over the same calls, all
+  threads; benchmarks report it beside the wall time, it is not a CSV column).
 - ``exec_s``: the sum of the environment's ``info["exec_s"]``: the robot's execution time (simulators: the
   modelled robot clock divided by their real_time_factor; a real robot: measured). The simulator's own
   computation is not counted: it stands in for a robot.
@@ -15,7 +16,8 @@ Clocks (seconds):
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -34,6 +36,7 @@ class EpisodeResult:
     n_iterations: int = 0
     failed_moves: int = 0
     compute_s: float = 0.0
+    compute_cpu_s: float = 0.0
     exec_s: float = 0.0
     reset_s: float = 0.0
     diagnostics: dict[str, float] = field(default_factory=dict)
@@ -77,14 +80,12 @@ def run_episode(
     obs, result.reset_s = _reset(env, seed)
     done = False
     while not done:
-        start = time.perf_counter()
-        action = env_action(env, agent.act(obs, explore=learn))
-        result.compute_s += time.perf_counter() - start
+        with _computing(result):
+            action = env_action(env, agent.act(obs, explore=learn))
         next_obs, reward, terminated, truncated, info = env.step(action)
         if learn:
-            start = time.perf_counter()
-            agent.observe(obs, action, float(reward), next_obs, bool(terminated), bool(truncated))
-            result.compute_s += time.perf_counter() - start
+            with _computing(result):
+                agent.observe(obs, action, float(reward), next_obs, bool(terminated), bool(truncated))
         row = step_row(result.n_iterations, action, float(reward), info)
         result.exec_s += row["exec_s"]
         result.reward += float(reward)
@@ -94,7 +95,17 @@ def run_episode(
             on_step(row)
         obs, done = next_obs, bool(terminated or truncated)
     if learn:
-        start = time.perf_counter()
-        result.diagnostics = dict(agent.end_episode() or {})
-        result.compute_s += time.perf_counter() - start
+        with _computing(result):
+            result.diagnostics = dict(agent.end_episode() or {})
     return result
+
+
+@contextmanager
+def _computing(result: EpisodeResult) -> Iterator[None]:
+    """Add the wall and CPU seconds of the enclosed agent call to ``result.compute_s`` / ``compute_cpu_s``."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    try:
+        yield
+    finally:
+        result.compute_s += time.perf_counter() - wall
+        result.compute_cpu_s += time.process_time() - cpu
