@@ -107,7 +107,9 @@ def run_real_runner(case: str, backend: str, seed: int, episodes: int, tests: in
         proc = subprocess.run(args, capture_output=True, text=True, timeout=3600)
         if proc.returncode != 0:
             return {"case": case, "seed": seed, "error": proc.stderr[-2000:], "nan": True}
-        table = pd.read_csv(Path(tmp) / "run" / "episodes.csv")
+        from sim2real.experiment.runformat.layout import RunDir
+
+        table = pd.read_csv(RunDir(Path(tmp) / "run").episodes_csv)
     from sim2real.agents.pilco.params import PilcoParams
 
     train, test = table[table.phase == "train"], table[table.phase == "test"]

@@ -217,27 +217,36 @@ def test_state_dict_resume_reproduces_the_uninterrupted_run(tmp_path):
 
 
 def test_init_from_reads_the_checkpoint_or_steps_csv(tmp_path):
+    from sim2real.experiment.runformat.checkpoint import RunPosition, save_checkpoint
+    from sim2real.experiment.runformat.columns import STEP_COLUMNS
+    from sim2real.experiment.runner.warm_start import warm_start
+
     env, agent = _trained_tiny_agent()
     run = tmp_path / "run"
     run.mkdir()
-    torch.save({"format": 1, "agent": agent.state_dict()}, run / "checkpoint.pt")
-    warm = make_agent(PilcoParams(**FAST, init_from=str(run), init_model=True), env, seed=5)
+    save_checkpoint(run, RunPosition(), agent.state_dict(), rng={})
+    warm = make_agent(PilcoParams(**FAST), env, seed=5)
+    warm_start(warm, init_from=str(run), init_model=True)
     assert len(warm.episodes) == 2
     assert warm.act(warm.episodes[0]["obs"][0], True) in range(4)  # random phase over: the policy acts
     for a, b in zip(warm.model.parameters(), agent.model.parameters(), strict=True):
         assert torch.equal(a, b)
+    blank = dict.fromkeys(STEP_COLUMNS, 0)
     rows = [
-        {"episode": 0, "phase": "train", "t": t, "action": 0, "est_x": 0.5 + min(t + 1, 2), "est_y": 0.5,
-         "detected": int(t >= 1), "reward": float(t >= 1)}
+        {**blank, "episode": 0, "phase": "train", "t": t, "action": 0, "est_x": 0.5 + min(t + 1, 2), "est_y": 0.5,
+         "detected": int(t >= 1), "reward": float(t >= 1), "outcome": "reached"}
         for t in range(6)
     ]  # fmt: skip
     csv_run = tmp_path / "csv_run"
     csv_run.mkdir()
     pd.DataFrame([*rows, {**rows[0], "phase": "test"}]).to_csv(csv_run / "steps.csv", index=False)
-    seeded = make_agent(PilcoParams(**FAST, init_from=str(csv_run)), env, seed=5)
+    seeded = make_agent(PilcoParams(**FAST), env, seed=5)
+    warm_start(seeded, init_from=str(csv_run), init_model=False)
     (episode,) = seeded.episodes
     assert episode["obs"][0, 0] == pytest.approx(0.5) and episode["obs"][1, 0] == pytest.approx(1.5)
     assert list(episode["next_obs"][:, -1]) == [0, 1, 1, 1, 1, 1]
+    with pytest.raises(ValueError, match=r"init_model = true but .* holds no Deep PILCO checkpoint"):
+        warm_start(make_agent(PilcoParams(**FAST), env, seed=5), init_from=str(csv_run), init_model=True)
 
 
 class LineWorld(gym.Env):

@@ -255,9 +255,18 @@ def build_agent(params: Any, env: gym.Env, seed: int, task: TaskParams) -> Agent
 
     try:
         model_task = load_model_task(task) if is_model_based(params.name) else None
-        return agent_factory(params.name)(params, env, seed, task=model_task)
+        agent = agent_factory(params.name)(params, env, seed, task=model_task)
     except (TypeError, ValueError) as err:
         raise RunSetupError(f"algo={params.name} on task={task.name}: {err}") from err
+    if getattr(params, "init_from", None):
+        from sim2real.experiment.runformat.checkpoint import CheckpointError
+        from sim2real.experiment.runner.warm_start import warm_start
+
+        try:
+            warm_start(agent, init_from=params.init_from, init_model=params.init_model)
+        except (ValueError, CheckpointError) as err:  # TableError is a ValueError
+            raise RunSetupError(str(err)) from err
+    return agent
 
 
 class BuiltRun(NamedTuple):

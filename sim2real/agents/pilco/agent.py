@@ -13,7 +13,7 @@ import numpy as np
 import torch
 
 from sim2real.agents.pilco.compiled import RolloutRunner
-from sim2real.agents.pilco.data import load_init_run
+from sim2real.agents.pilco.data import RecordedSteps, seed_episodes
 from sim2real.agents.pilco.model import DropoutDynamics, TransitionBatch, fit_model, freeze_dynamics
 from sim2real.agents.pilco.novelty import NoveltyPrior, novelty_prior
 from sim2real.agents.pilco.params import PilcoParams
@@ -123,11 +123,29 @@ class PilcoAgent:
         self.runner = RolloutRunner(
             mode=params.compile, cache_dir=params.compile_cache, steps_per_episode=search_steps * self.horizon
         )
-        if params.init_from:
-            episodes, model_state = load_init_run(params.init_from, task, STATE_FORMAT, params.init_model)
-            self.episodes.extend(episodes)
-            if model_state is not None:
-                self.model.load_state_dict(model_state)
+
+    def warm_start(
+        self,
+        *,
+        agent_state: dict[str, Any] | None,
+        steps: RecordedSteps | None,
+        with_model: bool,
+        source: str,
+    ) -> None:
+        """Seed the data set from an earlier run (``algo.init_from``): its Deep PILCO state (the exact data set;
+        also the model when ``with_model``) or else its recorded train steps. Seeded episodes count towards
+        ``random_episodes``. The runner reads the run (:mod:`sim2real.experiment.runner.warm_start`)."""
+        episodes, model_state = seed_episodes(
+            task=self.task,
+            state_format=STATE_FORMAT,
+            agent_state=agent_state,
+            steps=steps,
+            with_model=with_model,
+            source=source,
+        )
+        self.episodes.extend(episodes)
+        if model_state is not None:
+            self.model.load_state_dict(model_state)
 
     # --- Agent protocol ---
 

@@ -1,89 +1,80 @@
-"""Seeding the data set from an earlier run (``algo.init_from=<run dir>``).
+"""Seeding the data set from an earlier run (``algo.init_from=<run dir>``), from data the runner read for it.
 
-Preferred source: the run's checkpoint (``<run dir>/checkpoint*``), which holds this agent's
-:meth:`~sim2real.agents.pilco.agent.PilcoAgent.state_dict` (data set and model) somewhere inside. Fallback for runs
-of any algorithm: ``steps.csv`` (train rows). steps.csv has no reset observation, so the state before ``t = 0`` is
-the task's nominal start observation, and it has no enemy-slot columns, so only the arena's default state
-(x, y, N_E) can be rebuilt from it.
+The run format is the experiment layer's (:mod:`sim2real.experiment.runner.warm_start` reads the source run's
+checkpoint and steps table); this module turns what it found into Deep PILCO episodes. Preferred source: the
+source's Deep PILCO state (its exact data set, and optionally its model). Fallback for runs of any algorithm: the
+train rows of its steps table, as arrays. Those have no reset observation, so the state before ``t = 0`` is the
+task's nominal start observation, and no enemy-slot columns, so only the arena's default state (x, y, N_E) can be
+rebuilt from them.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import pandas as pd
-import torch
 
 from sim2real.agents.pilco.task import PilcoTask
 
 
-def load_init_run(
-    run_dir: str | Path, task: PilcoTask, state_format: str, with_model: bool
+@dataclass(frozen=True, kw_only=True)
+class RecordedSteps:
+    """Train iterations of an earlier run, in time order within each episode; every array has shape (N,)."""
+
+    episode: np.ndarray  #: episode index (int)
+    action: np.ndarray  #: move index (int)
+    est_x: np.ndarray  #: estimated x after the move, m (map frame)
+    est_y: np.ndarray  #: estimated y after the move, m (map frame)
+    detected: np.ndarray  #: enemies detected after the move (N_E, int)
+    reward: np.ndarray  #: reward of the move
+
+
+def seed_episodes(
+    *,
+    task: PilcoTask,
+    state_format: str,
+    agent_state: dict[str, Any] | None,
+    steps: RecordedSteps | None,
+    with_model: bool,
+    source: str,
 ) -> tuple[list[dict[str, np.ndarray]], dict[str, Any] | None]:
-    """(episodes, model state or None) from an earlier run directory."""
-    run = Path(run_dir).expanduser()
-    if not run.is_dir():
-        raise FileNotFoundError(f"algo.init_from = {str(run_dir)!r} is not a run directory")
-    state = _checkpoint_state(run, state_format)
-    if state is not None:
-        episodes = [{k: np.array(v) for k, v in ep.items()} for ep in state["episodes"]]
-        return episodes, (state["model"] if with_model else None)
+    """(episodes, model state or None) from an earlier run's agent state (if it is Deep PILCO's) or its steps.
+
+    Raises:
+        ValueError: ``with_model`` but the source holds no Deep PILCO state, or neither source is usable.
+    """
+    if agent_state is not None and agent_state.get("format") == state_format:
+        episodes = [{k: np.array(v) for k, v in ep.items()} for ep in agent_state["episodes"]]
+        return episodes, (agent_state["model"] if with_model else None)
     if with_model:
-        raise ValueError(f"algo.init_model = true but {run} holds no Deep PILCO checkpoint")
-    steps = run / "steps.csv"
-    if not steps.is_file():
-        raise FileNotFoundError(f"algo.init_from = {str(run)!r} has neither a Deep PILCO checkpoint nor steps.csv")
-    return episodes_from_steps(pd.read_csv(steps), task), None
+        raise ValueError(f"algo.init_model = true but {source} holds no Deep PILCO checkpoint")
+    if steps is None:
+        raise ValueError(f"algo.init_from = {source!r} has neither a Deep PILCO checkpoint nor train steps")
+    return episodes_from_steps(steps, task), None
 
 
-def _checkpoint_state(run: Path, state_format: str) -> dict[str, Any] | None:
-    candidates = sorted(p for p in run.glob("checkpoint*") if p.is_file())
-    candidates += sorted(p for d in run.glob("checkpoint*") if d.is_dir() for p in d.iterdir() if p.is_file())
-    for path in reversed(candidates):  # the newest name sorts last (checkpoint.pt before checkpoint_*.pt)
-        try:
-            obj = torch.load(path, map_location="cpu", weights_only=False)
-        except Exception:
-            continue
-        found = _find_state(obj, state_format)
-        if found is not None:
-            return found
-    return None
-
-
-def _find_state(obj: Any, state_format: str, depth: int = 0) -> dict[str, Any] | None:
-    if isinstance(obj, dict):
-        if obj.get("format") == state_format:
-            return obj
-        if depth < 4:
-            for value in obj.values():
-                if (found := _find_state(value, state_format, depth + 1)) is not None:
-                    return found
-    return None
-
-
-def episodes_from_steps(steps: pd.DataFrame, task: PilcoTask) -> list[dict[str, np.ndarray]]:
-    """Rebuild arena transitions from steps.csv train rows: obs = [est_x, est_y, -1 x slots, detected]."""
+def episodes_from_steps(steps: RecordedSteps, task: PilcoTask) -> list[dict[str, np.ndarray]]:
+    """Rebuild arena transitions from recorded train steps: obs = [est_x, est_y, -1 x slots, detected]."""
     if task.start_observation is None:
-        raise ValueError("this task has no nominal start observation, so steps.csv transitions cannot be rebuilt")
+        raise ValueError("this task has no nominal start observation, so recorded steps cannot be rebuilt")
     n_obs = task.observation_space.shape[0]
     allowed = {0, 1, n_obs - 1}
     if not set(task.state_dims or []) <= allowed:
-        raise ValueError(f"steps.csv holds x, y and N_E only; algo.observation_dims = {task.state_dims} needs more")
-    train = steps[steps["phase"] == "train"].sort_values(["episode", "t"])
+        raise ValueError(f"recorded steps hold x, y and N_E only; algo.observation_dims = {task.state_dims} needs more")
     episodes = []
-    for _, rows in train.groupby("episode", sort=True):
-        obs_next = np.full((len(rows), n_obs), -1.0, dtype=np.float32)
-        obs_next[:, 0] = rows["est_x"].to_numpy()
-        obs_next[:, 1] = rows["est_y"].to_numpy()
-        obs_next[:, -1] = rows["detected"].to_numpy()
+    for index in np.unique(steps.episode):
+        rows = steps.episode == index
+        obs_next = np.full((int(rows.sum()), n_obs), -1.0, dtype=np.float32)
+        obs_next[:, 0] = steps.est_x[rows]
+        obs_next[:, 1] = steps.est_y[rows]
+        obs_next[:, -1] = steps.detected[rows]
         obs = np.concatenate([task.start_observation[None].astype(np.float32), obs_next[:-1]])
         episodes.append(
             {
                 "obs": obs,
-                "actions": rows["action"].to_numpy().astype(np.int64),
-                "rewards": rows["reward"].to_numpy().astype(np.float32),
+                "actions": steps.action[rows].astype(np.int64),
+                "rewards": steps.reward[rows].astype(np.float32),
                 "next_obs": obs_next,
             }
         )
