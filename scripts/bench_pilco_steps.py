@@ -5,6 +5,7 @@ Usage::
     taskset -c 0 .venv/bin/python scripts/bench_pilco_steps.py                 # the peer's sizes (below)
     taskset -c 0 .venv/bin/python scripts/bench_pilco_steps.py --compile false --particles 20 --horizon 10
     .venv/bin/python scripts/bench_pilco_steps.py --workers 2 --popsize 32     # CMA-ES on two threads
+    taskset -c 0,1 .venv/bin/python scripts/bench_pilco_steps.py --compile false --compare-parallel 2  # or processes
 
 Defaults are the sizes of a public PyTorch Deep PILCO at its defaults (BrunoKM/deep-pilco-torch): 4 continuous
 state dims, 1 box action, MC-dropout MLP 2 x 200 with dropout 0.05, model batch 100, K = 10 particles, horizon 24.
@@ -44,7 +45,7 @@ def build_agent(args: argparse.Namespace):
     dims = args.state_dims
     obs_space = gym.spaces.Box(-np.inf, np.inf, (dims,), np.float32)
     if args.discrete:
-        act_space: gym.spaces.Space = gym.spaces.Discrete(args.discrete)
+        act_space: gym.spaces.Discrete | gym.spaces.Box = gym.spaces.Discrete(args.discrete)
     else:
         act_space = gym.spaces.Box(-1.0, 1.0, (args.action_dims,), np.float32)
 
@@ -78,6 +79,48 @@ def build_agent(args: argparse.Namespace):
     return agent
 
 
+_WORKER: dict[str, Any] = {}
+
+
+def _worker_init(args: argparse.Namespace) -> None:
+    """A process of the pool: the same agent (same seed, same data), one thread, an eager rollout."""
+    torch.set_num_threads(1)
+    torch.set_flush_denormal(True)
+    agent = build_agent(args)
+    _WORKER.update(agent=agent, problem=agent.rollout_problem(), noise=agent.draw_noise())
+
+
+def _worker_score(vectors: np.ndarray) -> np.ndarray:
+    """Objectives of a slice of the population, on the worker's common noise."""
+    from sim2real.agents.pilco.rollout import expected_return
+
+    agent = _WORKER["agent"]
+    with torch.no_grad():
+        result = expected_return(_WORKER["problem"], agent.policy.unflatten(torch.as_tensor(vectors)), _WORKER["noise"])
+    return result.objective.numpy()
+
+
+def compare_parallel(args: argparse.Namespace, popsize: int, n_params: int) -> dict[str, float]:
+    """Wall ms of scoring one CMA-ES population (eager, no gradients) on 1 thread, on ``n`` intra-op threads, and
+    split over ``n`` processes (``n`` = ``--compare-parallel``), interleaved in blocks; medians."""
+    import multiprocessing
+
+    n = args.compare_parallel
+    _worker_init(args)
+    population = np.random.default_rng(1).normal(scale=0.5, size=(popsize, n_params)).astype(np.float32)
+    slices = np.array_split(population, n)
+    times: dict[str, list[float]] = {"threads_1": [], f"threads_{n}": [], f"processes_{n}": []}
+    with multiprocessing.get_context("spawn").Pool(n, initializer=_worker_init, initargs=(args,)) as pool:
+        pool.map(_worker_score, slices)  # warm-up: the workers have built their agents
+        for _ in range(args.blocks):
+            for threads in (1, n):
+                torch.set_num_threads(threads)
+                times[f"threads_{threads}"].append(per_step(lambda: _worker_score(population), args.steps)[1])
+            torch.set_num_threads(1)
+            times[f"processes_{n}"].append(per_step(lambda: pool.map(_worker_score, slices), args.steps)[1])
+    return {name: round(statistics.median(ts), 3) for name, ts in times.items()}
+
+
 def per_step(fn: Callable[[], Any], steps: int) -> tuple[float, float]:
     """(CPU ms, wall ms) per call of ``fn`` over ``steps`` calls."""
     cpu, wall = time.thread_time(), time.perf_counter()
@@ -106,6 +149,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--compile", default="both", choices=["both", "true", "false"])
     parser.add_argument("--steps", type=int, default=30, help="steps per timed block")
     parser.add_argument("--blocks", type=int, default=7, help="interleaved blocks per variant")
+    parser.add_argument(
+        "--compare-parallel",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also time one CMA-ES population's scoring on 1 thread, N threads and N processes (wall ms)",
+    )
     args = parser.parse_args(argv)
 
     import cma
@@ -190,6 +240,8 @@ def main(argv: list[str] | None = None) -> None:
         "steps_per_block": args.steps,
         "blocks": args.blocks,
     }
+    if args.compare_parallel:
+        result["population_scoring_wall_ms"] = compare_parallel(args, popsize, n_params)
     print(json.dumps(result))
 
 
