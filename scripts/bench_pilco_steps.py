@@ -183,7 +183,14 @@ def main(argv: list[str] | None = None) -> None:
     ))  # fmt: skip
 
     def model() -> None:
-        model_step(agent.model, agent.model_opt, data, args.batch, agent.params.min_noise_std, agent.generator)
+        model_step(
+            agent.model,
+            agent.model_opt,
+            data,
+            batch_size=args.batch,
+            min_std=agent.params.min_noise_std,
+            generator=agent.generator,
+        )
 
     def policy(runner: RolloutRunner) -> Callable[[], Any]:
         evaluate = runner.evaluator(problem)

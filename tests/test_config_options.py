@@ -80,17 +80,20 @@ def _readme_defaults(section: str) -> list[tuple[str, Any]]:
     return rows
 
 
-def _composed_defaults() -> Any:
+def _composed_defaults(algo: str) -> Any:
     from hydra import compose, initialize_config_module
 
     register_configs()
     with initialize_config_module(version_base="1.3", config_module="sim2real.conf"):
-        return compose(config_name="config", overrides=["algo=dqn"])
+        return compose(config_name="config", overrides=[f"algo={algo}"])
 
 
-@pytest.mark.parametrize("section", ["### Configuration", "### Deep Q-Learning (`algo=dqn`)"])
-def test_the_readme_parameter_tables_give_the_composed_defaults(section):
-    cfg = _composed_defaults()
+@pytest.mark.parametrize(
+    ("section", "algo"),
+    [("### Configuration", "dqn"), ("### Deep Q-Learning (`algo=dqn`)", "dqn"), ("### What it does", "pilco")],
+)
+def test_the_readme_parameter_tables_give_the_composed_defaults(section, algo):
+    cfg = _composed_defaults(algo)
     rows = _readme_defaults(section)
     assert len(rows) >= 8, f"no parameter table found under {section!r}"
     wrong = {

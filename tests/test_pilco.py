@@ -72,9 +72,9 @@ def test_model_recovers_a_known_transition():
     delta = torch.where(a == 1, 0.5, -0.5).unsqueeze(1)
     inputs = torch.cat([x / 2, torch.nn.functional.one_hot(a, 2).float()], 1)
     data = TransitionBatch(inputs, delta, ((x + delta) > 0).long())
-    model = DropoutDynamics(3, 1, [2], [32, 32], 0.05)
+    model = DropoutDynamics(3, 1, classes=[2], hidden=[32, 32], dropout=0.05)
     opt = torch.optim.Adam(model.parameters(), lr=1e-2)
-    fit_model(model, opt, data, 300, 100, 1e-3, gen)
+    fit_model(model, opt, data, iterations=300, batch_size=100, min_std=1e-3, generator=gen)
     with torch.no_grad():
         mean, logits = model(inputs, None)
     predicted = mean * model.delta_std + model.delta_mean
@@ -91,8 +91,16 @@ def test_observation_head_predicts_a_class_for_moves_it_never_saw():
     inputs = torch.cat([x / 2, torch.ones(400, 1)], 1)  # action input: 1 = move +0.5 (the only move in the data)
     next_x = x + delta
     data = TransitionBatch(inputs, delta, (next_x > 1).long(), next_x / 2)
-    model = DropoutDynamics(2, 1, [2], [32, 32], 0.05, class_input="next_state")
-    fit_model(model, torch.optim.Adam(model.parameters(), lr=1e-2), data, 300, 100, 1e-3, gen)
+    model = DropoutDynamics(2, 1, classes=[2], hidden=[32, 32], dropout=0.05, class_input="next_state")
+    fit_model(
+        model,
+        torch.optim.Adam(model.parameters(), lr=1e-2),
+        data,
+        iterations=300,
+        batch_size=100,
+        min_std=1e-3,
+        generator=gen,
+    )
     stay_x = torch.linspace(-2, 2, 41).unsqueeze(1)
     with torch.no_grad():
         _, logits = model(torch.cat([stay_x / 2, torch.zeros(41, 1)], 1), None)
@@ -115,7 +123,9 @@ def _noise(agent: PilcoAgent, seed: int):
     cont, classes = (torch.as_tensor(a) for a in agent.task.split(starts))
     gen = torch.Generator().manual_seed(seed)
     pick = torch.randint(len(cont), (10,), generator=gen)
-    return draw_common_noise(cont[pick], classes[pick], agent.model, agent.horizon, None, gen)
+    return draw_common_noise(
+        cont[pick], classes[pick], model=agent.model, horizon=agent.horizon, n_actions=None, generator=gen
+    )
 
 
 def test_fixed_masks_and_noise_give_identical_rollouts():

@@ -31,7 +31,7 @@ FAST = {"model_iterations": 30, "policy_iterations": 5, "particles": 8, "hidden"
 
 def constant_drift_model(step: float) -> DropoutDynamics:
     """A 1-D model whose prediction is x' = x + step whatever the action (all weights zero, delta bias = step)."""
-    model = DropoutDynamics(2, 1, [], [4], 0.0)
+    model = DropoutDynamics(2, 1, classes=[], hidden=[4], dropout=0.0)
     with torch.no_grad():
         for p in model.parameters():
             p.zero_()

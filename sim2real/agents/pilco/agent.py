@@ -84,11 +84,11 @@ class PilcoAgent:
             self.model = DropoutDynamics(
                 n_cont + cat_in + action_enc,
                 n_cont,
-                classes,
-                params.hidden,
-                params.dropout,
-                params.class_input,
-                params.class_hidden,
+                classes=classes,
+                hidden=params.hidden,
+                dropout=params.dropout,
+                class_input=params.class_input,
+                class_hidden=params.class_hidden,
             )
         self.policy_shape = PolicyShape(
             n_inputs=n_cont + cat_in,
@@ -234,10 +234,10 @@ class PilcoAgent:
             self.model,
             self.model_opt,
             data,
-            self.params.model_iterations,
-            self.params.model_batch,
-            self.params.min_noise_std,
-            self.generator,
+            iterations=self.params.model_iterations,
+            batch_size=self.params.model_batch,
+            min_std=self.params.min_noise_std,
+            generator=self.generator,
         )
         info["transitions"] = float(data.inputs.shape[0])
         return info
@@ -343,7 +343,9 @@ class PilcoAgent:
         p = self.params
         starts, classes = self._start_particles()
         action_noise = self.n_actions if p.relaxation == "gumbel" and self.task.discrete else None
-        return draw_common_noise(starts, classes, self.model, self.horizon, action_noise, self.generator)
+        return draw_common_noise(
+            starts, classes, model=self.model, horizon=self.horizon, n_actions=action_noise, generator=self.generator
+        )
 
     def _start_particles(self) -> tuple[torch.Tensor, torch.Tensor]:
         """K start states (K, Dc) and classes (K, n_categorical) from the start distribution."""

@@ -74,7 +74,13 @@ class RolloutRunner:
             return expected_return(problem, params, noise)
         grad = torch.is_grad_enabled()
         try:
-            result = expected_return(problem, params, noise, self._compiled(), segment_length(problem.settings.horizon))
+            result = expected_return(
+                problem,
+                params,
+                noise,
+                segment=self._compiled(),
+                steps_per_segment=segment_length(problem.settings.horizon),
+            )
         except Exception as err:  # inductor or the C++ toolchain failed
             if self.mode == "true":
                 raise RuntimeError(f"algo.compile = true, but torch.compile failed: {err!r}") from err

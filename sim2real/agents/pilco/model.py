@@ -49,6 +49,7 @@ class DropoutDynamics(nn.Module):
         self,
         n_inputs: int,
         n_continuous: int,
+        *,
         classes: list[int],
         hidden: list[int],
         dropout: float,
@@ -138,6 +139,7 @@ def model_step(
     model: DropoutDynamics,
     optimiser: torch.optim.Optimizer,
     data: TransitionBatch,
+    *,
     batch_size: int,
     min_std: float,
     generator: torch.Generator,
@@ -158,6 +160,7 @@ def fit_model(
     model: DropoutDynamics,
     optimiser: torch.optim.Optimizer,
     data: TransitionBatch,
+    *,
     iterations: int,
     batch_size: int,
     min_std: float,
@@ -178,7 +181,7 @@ def fit_model(
     skipped, last = 0, None
     model.train()
     for _ in range(iterations):
-        losses = model_step(model, optimiser, data, batch_size, min_std, generator)
+        losses = model_step(model, optimiser, data, batch_size=batch_size, min_std=min_std, generator=generator)
         skipped += losses is None
         last = losses if losses is not None else last
     nll, ce = (float("nan"), float("nan")) if last is None else (float(last[0]), float(last[1]))

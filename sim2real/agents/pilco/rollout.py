@@ -94,6 +94,7 @@ class RolloutResult:
 def draw_common_noise(
     starts: torch.Tensor,
     start_classes: torch.Tensor,
+    *,
     model: DropoutDynamics,
     horizon: int,
     n_actions: int | None,
@@ -349,6 +350,7 @@ def expected_return(
     problem: RolloutProblem,
     params: list[torch.Tensor],
     noise: CommonNoise,
+    *,
     segment: SegmentFn = rollout_segment,
     steps_per_segment: int | None = None,
 ) -> RolloutResult:
