@@ -29,7 +29,14 @@ from sim2real.agents.pilco.rollout import (
     one_hot_classes,
     policy_inputs,
 )
-from sim2real.agents.pilco.search import CmaesSettings, SearchStats, adam_search, cmaes_search, intra_op_threads
+from sim2real.agents.pilco.search import (
+    CmaesSettings,
+    SearchStats,
+    adam_search,
+    cmaes_search,
+    default_popsize,
+    intra_op_threads,
+)
 from sim2real.agents.pilco.task import PilcoTask, arena_task, is_arena_env, task_for_env
 from sim2real.envs.model_task import ModelTask
 
@@ -119,9 +126,13 @@ class PilcoAgent:
             temperature=params.gumbel_temperature,
             categorical_inputs=params.categorical_inputs,
         )
-        search_steps = params.policy_iterations if params.optimizer == "adam" else params.cmaes_generations
+        if params.optimizer == "adam":  # one candidate per step, with its backward pass
+            candidate_steps = params.policy_iterations * self.horizon
+        else:  # a whole population per generation
+            popsize = params.cmaes_popsize or default_popsize(self.policy.n_parameters)
+            candidate_steps = params.cmaes_generations * self.horizon * popsize
         self.runner = RolloutRunner(
-            mode=params.compile, cache_dir=params.compile_cache, steps_per_episode=search_steps * self.horizon
+            mode=params.compile, cache_dir=params.compile_cache, steps_per_episode=candidate_steps
         )
 
     def warm_start(

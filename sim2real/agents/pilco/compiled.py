@@ -29,9 +29,10 @@ from sim2real.agents.pilco.rollout import (
 
 log = logging.getLogger(__name__)
 
-#: ``auto`` compiles when one learning episode evaluates at least this many rollout steps (policy steps or CMA-ES
-#: generations x horizon): measured on the arena (600 per episode) compiling saves ~0.7 s per episode against a
-#: warm-cache compile of ~5 s; the smoke-test settings (50-180 per episode) stay eager
+#: ``auto`` compiles when one learning episode evaluates at least this many candidate rollout steps (Adam: policy
+#: steps x horizon; CMA-ES: generations x horizon x population). Measured on the arena: Adam's 600 per episode save
+#: ~0.7 s per episode by compiling, CMA-ES's 8,700 (30 x 10 x 29) ~0.95 s (2.40 -> 1.47 s), against a warm-cache
+#: compile of ~5 s; the smoke-test settings (50-240 per episode) stay eager
 AUTO_MIN_STEPS_PER_EPISODE = 500
 
 
