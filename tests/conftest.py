@@ -1,6 +1,7 @@
 """Shared test set-up: no numba compiles, and fixtures running sim2real-train in-process or in a subprocess."""
 
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -13,6 +14,10 @@ os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # before anything imports numba
 os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", os.path.join(tempfile.gettempdir(), "sim2real-hypothesis"))
 
 from support.cli import TRAIN, subprocess_env
+
+# A suite started in the background by a non-interactive shell inherits SIGINT as ignored, and an ignored signal
+# stays ignored in every subprocess: the Ctrl-C tests need Python's own handling, here and in the CLIs they start.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture
