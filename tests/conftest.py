@@ -32,15 +32,12 @@ def run_train(tmp_path):
     return run
 
 
-@pytest.fixture
-def train_cli(monkeypatch, tmp_path):
-    """Call ``sim2real-train ARGS`` in this process (cwd ``tmp_path``); returns the exit code (0 when it returns)."""
-    from sim2real.apps.train import main
-
+def _in_process(monkeypatch, tmp_path, program: str, main):
+    """``run(args) -> exit code`` calling a console script's ``main`` in this process, cwd ``tmp_path``."""
     monkeypatch.chdir(tmp_path)
 
     def run(args: list[str]) -> int:
-        monkeypatch.setattr(sys, "argv", ["sim2real-train", *args])
+        monkeypatch.setattr(sys, "argv", [program, *args])
         try:
             main()
         except SystemExit as exit_:
@@ -50,8 +47,24 @@ def train_cli(monkeypatch, tmp_path):
     return run
 
 
-#: fixtures that run a whole sim2real-train (in this process or in a subprocess): their tests are end to end
-_END_TO_END_FIXTURES = {"run_train", "train_cli"}
+@pytest.fixture
+def train_cli(monkeypatch, tmp_path):
+    """Call ``sim2real-train ARGS`` in this process (cwd ``tmp_path``); returns the exit code (0 when it returns)."""
+    from sim2real.apps.train import main
+
+    return _in_process(monkeypatch, tmp_path, "sim2real-train", main)
+
+
+@pytest.fixture
+def eval_cli(monkeypatch, tmp_path):
+    """Call ``sim2real-eval ARGS`` in this process (cwd ``tmp_path``); returns the exit code (0 when it returns)."""
+    from sim2real.apps.eval import main
+
+    return _in_process(monkeypatch, tmp_path, "sim2real-eval", main)
+
+
+#: fixtures that run a whole sim2real-train or -eval (in this process or in a subprocess): their tests are end to end
+_END_TO_END_FIXTURES = {"run_train", "train_cli", "eval_cli"}
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:

@@ -2,7 +2,6 @@
 
 import json
 import pickle
-import sys
 
 import pandas as pd
 import pytest
@@ -14,24 +13,6 @@ from sim2real.experiment.runner.transfer import TransferError, find_source_run
 DQN_FAST = ["algo=dqn", "algo.hidden_sizes=[16,16]", "algo.buffer_size=500", "algo.batch_size=8"]
 PILCO_FAST = ["algo=pilco", "algo.random_episodes=1", "algo.model_iterations=5", "algo.policy_iterations=3",
               "algo.particles=4", "algo.hidden=[16,16]", "algo.policy_hidden=[8]", "algo.class_hidden=[8]"]  # fmt: skip
-
-
-@pytest.fixture
-def eval_cli(monkeypatch, tmp_path):
-    """Call ``sim2real-eval ARGS`` in this process (cwd ``tmp_path``); returns the exit code."""
-    from sim2real.apps.eval import main
-
-    monkeypatch.chdir(tmp_path)
-
-    def run(args: list[str]) -> int:
-        monkeypatch.setattr(sys, "argv", ["sim2real-eval", *args])
-        try:
-            main()
-        except SystemExit as exit_:
-            return exit_.code if isinstance(exit_.code, int) else 1
-        return 0
-
-    return run
 
 
 def agent_of(run_dir):
