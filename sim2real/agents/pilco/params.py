@@ -53,6 +53,24 @@ class StartDistribution(StrEnum):
 
 #: ``algo.compile`` (a string, as YAML reads ``true`` / ``false`` as booleans)
 COMPILE_MODES = ("auto", "true", "false")
+#: the fields each range rule applies to
+_AT_LEAST_ONE = (
+    *("train_episodes", "random_episodes", "model_iterations", "policy_iterations", "model_batch"),
+    *("crn_steps", "cmaes_generations", "workers", "novelty_capacity"),
+)
+_POSITIVE = (
+    "policy_input_gain",
+    "model_lr",
+    "policy_lr",
+    "gumbel_temperature",
+    "grad_clip",
+    "min_noise_std",
+    "cmaes_sigma0",
+)
+_NON_NEGATIVE = (
+    *("cmaes_restarts", "policy_restarts", "novelty_decay_episodes", "max_jitter_tries"),
+    *("novelty_lengthscale", "weight_decay", "jitter"),
+)
 
 
 @dataclass
@@ -160,25 +178,20 @@ class PilcoParams:
         if self.start_distribution is not None:
             self.start_distribution = as_choice("algo.start_distribution", self.start_distribution, StartDistribution)
         one_of("algo.name", self.name, ["pilco"])
-        for key in ("train_episodes", "random_episodes", "model_iterations", "policy_iterations", "model_batch"):
-            at_least(f"algo.{key}", getattr(self, key), 1)
-        for key in ("crn_steps", "cmaes_generations", "workers", "novelty_capacity"):
+        for key in _AT_LEAST_ONE:
             at_least(f"algo.{key}", getattr(self, key), 1)
         at_least("algo.particles", self.particles, 2)  # moment matching needs two
         within("algo.dropout", self.dropout, 0.0, 1.0, open_high=True)
         for key in ("hidden", "class_hidden", "policy_hidden"):
             sizes = list(getattr(self, key))
             require(len(sizes) >= 1 and min(sizes) >= 1, f"algo.{key} = {sizes} must be positive layer sizes")
-        for key in ("policy_input_gain", "model_lr", "policy_lr", "gumbel_temperature", "grad_clip", "min_noise_std"):
+        for key in _POSITIVE:
             positive(f"algo.{key}", getattr(self, key))
-        positive("algo.cmaes_sigma0", self.cmaes_sigma0)
         positive("algo.logit_bound", self.logit_bound, optional=True)
         at_least("algo.cmaes_popsize", self.cmaes_popsize, 2, optional=True)
         at_least("algo.horizon", self.horizon, 1, optional=True)
         at_least("algo.data_episodes", self.data_episodes, 1, optional=True)
-        for key in ("cmaes_restarts", "policy_restarts", "novelty_decay_episodes", "max_jitter_tries"):
-            non_negative(f"algo.{key}", getattr(self, key))
-        for key in ("novelty_lengthscale", "weight_decay", "jitter"):
+        for key in _NON_NEGATIVE:
             non_negative(f"algo.{key}", getattr(self, key))
         for key in ("novelty_optimism", "novelty_optimism_start"):
             within(f"algo.{key}", getattr(self, key), 0.0, 1.0)
