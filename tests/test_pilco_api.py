@@ -3,6 +3,7 @@ one horizon, the fixed-size visited store, CMA-ES, state copies, no process-wide
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import gymnasium as gym
@@ -24,7 +25,8 @@ from sim2real.agents.pilco.rollout import (
 )
 from sim2real.agents.pilco.search import CmaesSettings, cmaes_search
 from sim2real.envs.classic_control import cartpole, pendulum
-from sim2real.envs.model_task import ModelTask
+from sim2real.envs.model_task import ModelTask, arena_model_task
+from sim2real.experiment.factory import build_arena_env
 
 FAST = {"model_iterations": 30, "policy_iterations": 5, "particles": 8, "hidden": [16, 16], "compile": "false"}
 
@@ -335,3 +337,53 @@ def test_compiled_and_eager_rollouts_agree(tmp_path, monkeypatch, backend):
     assert runner.compiled and runner.new_graphs == 1
     assert torch.allclose(eager, compiled, rtol=1e-5, atol=1e-6)
     assert torch.allclose(eager_grad, compiled_grad, rtol=1e-4, atol=1e-6)
+
+
+def test_feasible_states_keep_a_move_that_would_leave_them_in_place():
+    def position(state, action, next_state, class_probs):
+        return next_state[..., 0]
+
+    problem, policy = line_problem(position, horizon=5)  # drifts +1 per step: x = 1 .. 5
+    assert expected_return(problem, policy.population(), zero_noise(5)).objective.item() == pytest.approx(15.0)
+    walled = dataclasses.replace(problem, feasible=lambda state: (state[..., 0] <= 2.5).float())
+    objective = expected_return(walled, policy.population(), zero_noise(5)).objective.item()
+    assert objective == pytest.approx(1 + 2 + 2 + 2 + 2)  # the wall beyond x = 2.5 holds the state at 2
+
+
+def test_arena_free_cell_lookup_follows_the_map():
+    env = build_arena_env(case="1v2", backend="sim")
+    grid = env.unwrapped.world.grid
+    feasible = arena_model_task(env).feasible
+    assert feasible is not None
+    cells = [(r, c) for r in range(grid.shape[0]) for c in range(grid.shape[1])]
+    centres = torch.tensor([grid.centre(cell) for cell in cells], dtype=torch.float32)
+    expected = torch.tensor([float(grid.is_free(cell)) for cell in cells])
+    assert torch.equal(feasible(centres), expected) and 0 < expected.sum() < len(cells)
+    outside = torch.tensor([[-0.5, 0.5], [0.5, 99.0], [float("nan"), 0.5]])
+    assert torch.equal(feasible(outside), torch.zeros(3))
+
+
+def test_kernel_class_estimate_is_the_observed_frequency_near_the_data():
+    visited = torch.tensor([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [1.0, 1.0]])
+    classes = torch.tensor([[2], [2], [2], [1], [0]])
+    prior = novelty_prior(
+        visited,
+        centre=torch.zeros(2),
+        scale=torch.ones(2),
+        lengthscale=0.05,
+        capacity=8,
+        class_prior=[torch.full((3,), 1 / 3)],
+        visited_classes=classes,
+        class_sizes=[3],
+    )
+    k, (estimate,) = prior.observed_classes(torch.tensor([[0.0, 0.0], [1.0, 1.0], [0.5, -0.5]]))
+    assert torch.allclose(k, torch.tensor([1.0, 1.0, 0.0]), atol=1e-6)
+    assert torch.allclose(estimate[0], torch.tensor([0.0, 0.25, 0.75])) and estimate[1, 0] == 1.0
+    probs = [torch.full((3, 1, 3), 0.5)]  # the network's heads are not used near the data
+    blended = prior.blend(torch.tensor([[[0.0, 0.0]], [[1.0, 1.0]], [[0.5, -0.5]]]), probs)[0][:, 0]
+    assert torch.allclose(blended[0], estimate[0]) and torch.allclose(blended[2], torch.full((3,), 1 / 3))
+    merged = novelty_prior(
+        torch.rand(40, 2), centre=torch.zeros(2), scale=torch.ones(2), lengthscale=0.05, capacity=4,
+        class_prior=[torch.full((3,), 1 / 3)], visited_classes=torch.randint(3, (40, 1)), class_sizes=[3],
+    )  # fmt: skip
+    assert merged.store.class_counts is not None and merged.store.class_counts[0].sum() == 40

@@ -22,6 +22,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+import numpy as np
 import torch
 
 #: reward(state, action, next_state, class_probs) -> expected reward of the transition (...)
@@ -31,6 +32,9 @@ RewardFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor, list[torch.Tensor
 TerminationFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor, list[torch.Tensor]], torch.Tensor]
 #: sample_start(n, generator) -> n reset observations (n, D_obs) float32: the env's start-state distribution
 StartSampler = Callable[[int, torch.Generator], torch.Tensor]
+#: feasible(state) -> probability in [0, 1] that a continuous state (..., Dc) can occur at all (..., ), e.g. 0
+#: outside a field or inside a known obstacle; need not be differentiable
+FeasibleFn = Callable[[torch.Tensor], torch.Tensor]
 #: where planned rollouts start: the reset observations seen so far, a Gaussian fitted to them, or a sampler
 StartChoice = Literal["observed", "gaussian"]
 
@@ -54,6 +58,9 @@ class ModelTask:
         state_scale: optional (low, high) of the continuous state dims (observation units, Dc each) that learners
             scale to [-1, 1]; None: the observation space's bounds where finite, else the data's mean and
             standard deviation at the first model fit.
+        feasible: optional :data:`FeasibleFn`, what the task knows of where the system can be (the arena: its
+            map's free cells). A learner's exploration prior is withheld from predicted states that cannot occur
+            (a move into a wall does not lead to a new place). None: every state can occur.
         name: a label for logs.
     """
 
@@ -64,13 +71,15 @@ class ModelTask:
     state_dims: tuple[int, ...] | None = None
     start: StartChoice | StartSampler = "observed"
     state_scale: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+    feasible: FeasibleFn | None = None
     name: str = "task"
 
     def __post_init__(self) -> None:
         if not callable(self.reward):
             raise TypeError(f"ModelTask {self.name}: reward must be callable, got {self.reward!r}")
-        if self.termination is not None and not callable(self.termination):
-            raise TypeError(f"ModelTask {self.name}: termination must be callable or None")
+        for key in ("termination", "feasible"):
+            if getattr(self, key) is not None and not callable(getattr(self, key)):
+                raise TypeError(f"ModelTask {self.name}: {key} must be callable or None")
         if not (isinstance(self.episode_length, int) and self.episode_length >= 1):
             raise ValueError(f"ModelTask {self.name}: episode_length = {self.episode_length!r} must be an int >= 1")
         if not (callable(self.start) or self.start in ("observed", "gaussian")):
@@ -85,7 +94,8 @@ def arena_model_task(env: Any) -> ModelTask:
 
     The learned state is the estimated x, y (continuous, metres) and N_E (categorical, 0 .. detection slots); the
     enemy slots are left out (the enemies never move, so they are a function of the position). Rollouts start
-    from the observed resets (the arena always starts in the case's start cell).
+    from the observed resets (the arena always starts in the case's start cell). Feasible states: inside a free
+    cell of the grid on the robot's (nominal) map.
     """
     base = env.unwrapped
     count_dim = base.observation_space.shape[0] - 1
@@ -102,5 +112,25 @@ def arena_model_task(env: Any) -> ModelTask:
         categorical={count_dim: int(base.slots) + 1},
         state_dims=(0, 1, count_dim),
         start="observed",
+        feasible=free_cell_lookup(base.world.grid),
         name="arena",
     )
+
+
+def free_cell_lookup(grid: Any) -> FeasibleFn:
+    """:data:`FeasibleFn` of a decision grid (:class:`sim2real.world.grid.Grid`): 1 where the continuous state's
+    first two dims (x, y, map frame, metres) lie in a free cell, 0 in a blocked cell or off the grid."""
+    free = torch.from_numpy(np.array(grid.free, dtype=np.float32)).flatten()
+    n_rows, n_cols = grid.shape
+    size = float(grid.cell_size)
+    centre_x, centre_y = grid.centre((0, 0))
+    x0, y0 = centre_x - 0.5 * size, centre_y - 0.5 * size
+
+    def feasible(state: torch.Tensor) -> torch.Tensor:
+        col = torch.floor((state[..., 0] - x0) / size).nan_to_num(-1.0)
+        row = torch.floor((state[..., 1] - y0) / size).nan_to_num(-1.0)
+        inside = (row >= 0) & (row < n_rows) & (col >= 0) & (col < n_cols)
+        index = (row.clamp(0, n_rows - 1) * n_cols + col.clamp(0, n_cols - 1)).long()
+        return torch.where(inside, free[index], torch.zeros(()))
+
+    return feasible

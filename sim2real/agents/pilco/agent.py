@@ -343,6 +343,7 @@ class PilcoAgent:
             reward=self.task.model.reward,
             termination=self.task.model.termination,
             prior=self._novelty_prior(),
+            feasible=self.task.model.feasible if self.params.known_feasible else None,
             head=policy.head,
             policy_centre=centre,
             policy_gain=policy_gain,
@@ -401,7 +402,9 @@ class PilcoAgent:
         if self.params.novelty_lengthscale <= 0 or not self.task.classes:
             return None
         visited = np.concatenate([np.concatenate([ep["obs"][:1], ep["next_obs"]]) for ep in self.episodes])
-        scaled = self.scaler(torch.as_tensor(self.task.split(visited)[0]))
+        visited_cont, visited_classes = self.task.split(visited)
+        scaled = self.scaler(torch.as_tensor(visited_cont))
+        kernel = self.params.class_estimate == "kernel"
         return novelty_prior(
             scaled,
             centre=self.scaler.centre,
@@ -409,6 +412,8 @@ class PilcoAgent:
             lengthscale=self.params.novelty_lengthscale,
             capacity=self.params.novelty_capacity,
             class_prior=self._class_prior(),
+            visited_classes=torch.as_tensor(visited_classes, dtype=torch.int64) if kernel else None,
+            class_sizes=list(self.task.classes) if kernel else None,
         )
 
     def _class_prior(self) -> list[torch.Tensor]:

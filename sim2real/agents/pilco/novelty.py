@@ -5,6 +5,12 @@ to its prior there, which is what makes PILCO explore). With the similarity k(s)
 of a scaled predicted state s to the visited scaled states s_i, the class probabilities the reward sees are
 k p_model + (1 - k) q, with q the task's prior class distribution (an optimistic q, mass on the rewarding class,
 explores like R-max).
+
+A blocked move (into a wall or an obstacle) is the case that similarity misses: the network predicts the robot
+past the wall, a place never visited, so the prior stays optimistic there however often the move was tried. With
+``tried`` stores (discrete actions) the similarity of a transition is max(k(s'), k_a(s)), k_a the similarity of
+the current state s to the states where action a was taken: a prediction is trusted where its input (s, a) or its
+output s' has been seen, as a GP over the model's inputs would.
 """
 
 from __future__ import annotations
@@ -21,24 +27,45 @@ FAR = 1.0e4
 class VisitedStore:
     """Visited states in units of the lengthscale, padded to a fixed ``capacity`` rows (fixed shapes: no
     recompiles). Exact (every distinct state) while they fit; beyond that they are snapped to a grid of
-    ``resolution`` (scaled units; 0 = exact), doubled from l / 8 until they fit."""
+    ``resolution`` (scaled units; 0 = exact), doubled from l / 8 until they fit. ``class_counts``: per
+    categorical dim, how often each class was observed at each row (capacity, C_j); None if not recorded."""
 
     points: torch.Tensor  # (capacity, Dc), scaled state / lengthscale; padding rows at FAR
     squared_norms: torch.Tensor  # (capacity,)
     count: int
     resolution: float
+    class_counts: list[torch.Tensor] | None = None
 
 
-def visited_store(scaled: torch.Tensor, capacity: int, lengthscale: float) -> VisitedStore:
-    """Build the store from visited scaled states (N, Dc)."""
-    points, resolution = torch.unique(scaled, dim=0), 0.0
+def visited_store(
+    scaled: torch.Tensor,
+    capacity: int,
+    lengthscale: float,
+    classes: torch.Tensor | None = None,
+    class_sizes: list[int] | None = None,
+) -> VisitedStore:
+    """Build the store from visited scaled states (N, Dc), with their observed classes (N, n_categorical) long
+    and the class counts ``class_sizes`` when given."""
+    points, inverse = torch.unique(scaled, dim=0, return_inverse=True)
+    resolution = 0.0
     if points.shape[0] > capacity:
         resolution = lengthscale / 8.0
-        while (points := torch.unique(torch.round(scaled / resolution) * resolution, dim=0)).shape[0] > capacity:
+        while True:
+            snapped = torch.round(scaled / resolution) * resolution
+            points, inverse = torch.unique(snapped, dim=0, return_inverse=True)
+            if points.shape[0] <= capacity:
+                break
             resolution *= 2.0
     store = torch.full((capacity, scaled.shape[1]), FAR)
     store[: points.shape[0]] = points / lengthscale
-    return VisitedStore(store, (store * store).sum(-1), int(points.shape[0]), resolution)
+    counts = None
+    if classes is not None and class_sizes is not None:
+        counts = []
+        for j, size in enumerate(class_sizes):
+            table = torch.zeros(capacity, size)
+            table.index_put_((inverse, classes[:, j]), torch.ones(len(inverse)), accumulate=True)
+            counts.append(table)
+    return VisitedStore(store, (store * store).sum(-1), int(points.shape[0]), resolution, counts)
 
 
 @dataclass(frozen=True)
@@ -46,24 +73,55 @@ class NoveltyPrior:
     """The blend of model class probabilities with a prior away from visited states, on raw (state-unit) inputs.
 
     ``centre`` / ``inv_scale``: the state scaler (s - centre) / scale folded with the lengthscale,
-    inv_scale = 1 / (scale l); ``class_prior``: q per categorical dim (C_j,).
+    inv_scale = 1 / (scale l); ``class_prior``: q per categorical dim (C_j,); ``kernel_classes``: the store's
+    observed classes stand in for the model's class probabilities.
     """
 
     store: VisitedStore
     centre: torch.Tensor  # (Dc,)
     inv_scale: torch.Tensor  # (Dc,)
     class_prior: list[torch.Tensor]
+    kernel_classes: bool = False
+
+    def _scaled(self, state: torch.Tensor) -> torch.Tensor:
+        return ((state - self.centre) * self.inv_scale).reshape(-1, state.shape[-1])
 
     def similarity(self, state: torch.Tensor) -> torch.Tensor:
         """k (...,) in [0, 1] for raw states (..., Dc)."""
-        u = ((state - self.centre) * self.inv_scale).reshape(-1, state.shape[-1])
-        sq = (u * u).sum(-1, keepdim=True) + self.store.squared_norms - 2.0 * (u @ self.store.points.T)
-        return torch.exp(-0.5 * sq.min(-1).values.clamp(min=0.0)).view(state.shape[:-1])
+        return _kernel(self._scaled(state), self.store).max(-1).values.view(state.shape[:-1])
 
-    def blend(self, state: torch.Tensor, probs: list[torch.Tensor]) -> list[torch.Tensor]:
-        """Class probabilities [(..., C_j)] of raw next states (..., Dc), moved towards the prior away from data."""
-        k = self.similarity(state).unsqueeze(-1)
+    def observed_classes(self, state: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
+        """(k (...,), [(..., C_j)]): the similarity and the kernel-weighted class frequencies of the visited
+        states near raw states (..., Dc) (Nadaraya-Watson; uniform where no visited state is near)."""
+        if self.store.class_counts is None:
+            raise ValueError("this prior's store holds no observed classes")
+        weights = _kernel(self._scaled(state), self.store)  # (N, capacity)
+        k = weights.max(-1).values.view(state.shape[:-1])
+        estimates = []
+        for counts in self.store.class_counts:
+            mass = weights @ counts  # (N, C_j)
+            total = mass.sum(-1, keepdim=True)
+            uniform = torch.full_like(mass, 1.0 / counts.shape[1])
+            estimate = torch.where(total > 1e-12, mass / total.clamp(min=1e-12), uniform)
+            estimates.append(estimate.view(*state.shape[:-1], counts.shape[1]))
+        return k, estimates
+
+    def blend(self, next_state: torch.Tensor, probs: list[torch.Tensor]) -> list[torch.Tensor]:
+        """Class probabilities [(..., C_j)] of raw next states (..., Dc), moved towards the prior away from data.
+
+        ``probs``: the model's [(..., C_j)]; ignored (may be empty) with ``kernel_classes``."""
+        if self.kernel_classes:
+            k, probs = self.observed_classes(next_state)
+        else:
+            k = self.similarity(next_state)
+        k = k.unsqueeze(-1)
         return [q + k * (p - q) for p, q in zip(probs, self.class_prior, strict=True)]
+
+
+def _kernel(u: torch.Tensor, store: VisitedStore) -> torch.Tensor:
+    """exp(-|u - u_i|^2 / 2) (N, capacity) to the store rows u_i, for rows u (N, Dc) in lengthscale units."""
+    sq = (u * u).sum(-1, keepdim=True) + store.squared_norms - 2.0 * (u @ store.points.T)
+    return torch.exp(-0.5 * sq.clamp(min=0.0))
 
 
 def novelty_prior(
@@ -74,7 +132,13 @@ def novelty_prior(
     lengthscale: float,
     capacity: int,
     class_prior: list[torch.Tensor],
+    visited_classes: torch.Tensor | None = None,
+    class_sizes: list[int] | None = None,
 ) -> NoveltyPrior:
-    """The prior over visited scaled states (N, Dc), for a scaler with ``centre`` and ``scale`` (Dc,)."""
-    store = visited_store(visited_scaled, capacity, lengthscale)
-    return NoveltyPrior(store, centre.clone(), 1.0 / (scale * lengthscale), class_prior)
+    """The prior over visited scaled states (N, Dc), for a scaler with ``centre`` and ``scale`` (Dc,).
+
+    ``visited_classes``: the classes observed at those states (N, n_categorical) long, with ``class_sizes``
+    (C_j each): the prior then predicts them near the data (``kernel_classes``).
+    """
+    store = visited_store(visited_scaled, capacity, lengthscale, visited_classes, class_sizes)
+    return NoveltyPrior(store, centre.clone(), 1.0 / (scale * lengthscale), class_prior, store.class_counts is not None)

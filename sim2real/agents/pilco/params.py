@@ -29,6 +29,13 @@ class ClassInput(StrEnum):
     transition = "transition"
 
 
+class ClassEstimate(StrEnum):
+    """Class probabilities near the data: the network's categorical heads, or the kernel-weighted observed classes."""
+
+    model = "model"
+    kernel = "kernel"
+
+
 class Execution(StrEnum):
     """Training moves: the policy's most likely action, or a sample from it."""
 
@@ -105,6 +112,10 @@ class PilcoParams:
     class_input: ClassInput = ClassInput.next_state
     class_hidden: list[int] = field(default_factory=lambda: [64, 64])  #: observation net widths (next_state)
 
+    #: a predicted move that ends where the task says the system cannot be (``ModelTask.feasible``; the arena:
+    #: off its map's free cells) leaves the state where it was, as the arena's backends do
+    known_feasible: bool = True
+
     # --- policy ---
     policy_hidden: list[int] = field(default_factory=lambda: [64, 64])
     policy_lr: float = 1e-2
@@ -154,6 +165,10 @@ class PilcoParams:
     #: blend the categorical heads towards a uniform prior away from visited states (GP-like epistemic prior);
     #: 0 = pure Deep PILCO. Lengthscale in scaled state units (ArenaEnv: 1 m = 0.2 in x, 0.29 in y).
     novelty_lengthscale: float = 0.1
+    #: the class probabilities the reward sees near the data: the classes observed at the visited states,
+    #: kernel-weighted with ``novelty_lengthscale`` (kernel: exact where seen, as a GP's posterior mean is), or
+    #: the network's class heads (model: plain Deep PILCO; also what kernel falls back to without the prior)
+    class_estimate: ClassEstimate = ClassEstimate.kernel
     #: visited states kept for that prior (a fixed-size store; beyond it they are merged on a grid)
     novelty_capacity: int = 256
     #: ArenaEnv: that prior's weight on N_E = target (0 = uniform over 0..slots, 1 = R-max-like optimism), the
@@ -172,6 +187,7 @@ class PilcoParams:
         self.compile = str(self.compile).lower()
         self.class_input = as_choice("algo.class_input", self.class_input, ClassInput)
         self.execution = as_choice("algo.execution", self.execution, Execution)
+        self.class_estimate = as_choice("algo.class_estimate", self.class_estimate, ClassEstimate)
         self.relaxation = as_choice("algo.relaxation", self.relaxation, Relaxation)
         self.optimizer = as_choice("algo.optimizer", self.optimizer, Optimizer)
         self.covariance = as_choice("algo.covariance", self.covariance, Covariance)

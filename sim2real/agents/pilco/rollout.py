@@ -25,7 +25,7 @@ from torch.nn import functional as F
 from sim2real.agents.pilco.model import DropoutDynamics, FrozenDynamics
 from sim2real.agents.pilco.novelty import NoveltyPrior
 from sim2real.agents.pilco.policy import PolicyHead, fold_input, policy_forward
-from sim2real.envs.model_task import RewardFn, TerminationFn
+from sim2real.envs.model_task import FeasibleFn, RewardFn, TerminationFn
 
 
 @dataclass
@@ -68,6 +68,7 @@ def jitter_ladder(jitter: float, max_tries: int) -> tuple[float, ...]:
 class RolloutProblem:
     """What one policy search evaluates: the frozen model, the task's functions, the policy's input map.
 
+    ``feasible``: where the system can be (None: anywhere); a predicted move that ends elsewhere stays put.
     ``policy_centre`` / ``policy_gain``: the policy reads (x - centre) * gain of its raw input x (the continuous
     state, then the class probabilities when ``categorical_inputs``); ``head`` turns its outputs into actions.
     """
@@ -80,6 +81,7 @@ class RolloutProblem:
     policy_centre: torch.Tensor
     policy_gain: torch.Tensor
     settings: RolloutSettings
+    feasible: FeasibleFn | None = None
 
 
 @dataclass
@@ -208,9 +210,19 @@ def _masked_relu(x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
 
 
 def _transition(
-    model: FrozenDynamics, state: torch.Tensor, class_in: list[torch.Tensor], action_term: torch.Tensor, masks
+    model: FrozenDynamics,
+    state: torch.Tensor,
+    class_in: list[torch.Tensor],
+    action_term: torch.Tensor,
+    masks,
+    *,
+    feasible: FeasibleFn | None = None,
+    class_heads: bool = True,
 ) -> tuple[torch.Tensor, list[torch.Tensor]]:
-    """Next states (P, K, B, Dc) and class probabilities [(P, K, B, C_j)] of one sampled network per particle."""
+    """Next states (P, K, B, Dc) and class probabilities [(P, K, B, C_j)] of one sampled network per particle.
+
+    With ``feasible``, a next state that cannot occur is replaced by the state the move started from (the
+    observation net then reads that one). ``class_heads`` False: no class probabilities (an empty list)."""
     first = F.linear(state, model.state_w, model.first_b)
     if model.class_w is not None:
         first = first + F.linear(torch.cat(class_in, -1), model.class_w)
@@ -219,7 +231,10 @@ def _transition(
     for (weight, bias), mask in zip(model.hidden, masks[1 : 1 + n_hidden], strict=True):
         h = _masked_relu(F.linear(h, weight, bias), mask)
     next_state = state.unsqueeze(2) + F.linear(h, model.delta_w, model.delta_b)
-    if not model.classes:
+    if feasible is not None:
+        keep = feasible(next_state).clamp(0.0, 1.0).unsqueeze(-1)
+        next_state = state.unsqueeze(2) + keep * (next_state - state.unsqueeze(2))
+    if not model.classes or not class_heads:
         return next_state, []
     if model.class_from_transition:
         features = h
@@ -294,9 +309,13 @@ def rollout_step(
     cfg, model = problem.settings, problem.model
     state, class_in, alive = carry.state, carry.class_in, carry.alive
     action_term, actions, weights = _branch(problem, params, state, class_in, gumbel_t)
-    next_state, probs = _transition(model, state, class_in, action_term, masks)
-    if problem.prior is not None:
-        probs = problem.prior.blend(next_state, probs)
+    prior = problem.prior
+    kernel = prior is not None and prior.kernel_classes  # the observed classes replace the class heads
+    next_state, probs = _transition(
+        model, state, class_in, action_term, masks, feasible=problem.feasible, class_heads=not kernel
+    )
+    if prior is not None:
+        probs = prior.blend(next_state, probs)
     now = state.unsqueeze(2).expand_as(next_state)
     reward = problem.reward(now, actions, next_state, probs)
     if problem.termination is not None and alive is not None:

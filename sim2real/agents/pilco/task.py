@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import gymnasium as gym
 import numpy as np
@@ -153,6 +153,8 @@ def arena_task(
     dims = list(model.state_dims or []) if state_dims is None else list(state_dims)
     if count_dim not in dims:
         raise ValueError(f"algo.observation_dims = {dims} must include N_E (index {count_dim}), the reward's input")
+    if not {0, 1} <= set(dims):  # the map's lookup reads x and y
+        model = replace(model, feasible=None)
     target, n_classes = int(base.target), model.categorical[count_dim]
 
     def prior(weight: float) -> np.ndarray:
