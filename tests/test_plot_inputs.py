@@ -81,6 +81,15 @@ def test_non_numeric_rows_are_dropped(tmp_path: Path) -> None:
     assert "dropped 1 row" in warn[0]
 
 
+def test_config_interpolations_are_resolved_and_an_unresolvable_one_is_named(tmp_path: Path) -> None:
+    run_dir = write_run(tmp_path / "r", seed=3, config_extra={"backend": {"gap": {"seed": "${seed}"}}})
+    warn: list[str] = []
+    assert load_run(run_dir, warn).config["backend"]["gap"]["seed"] == 3 and not warn  # a multirun's override
+    bad = write_run(tmp_path / "bad", config_extra={"backend": {"gap": {"seed": "${nowhere}"}}})
+    assert load_run(bad, warn).config["backend"]["gap"]["seed"] == "${nowhere}"
+    assert "interpolations left unresolved" in warn[0] and "config.yaml" in warn[0]
+
+
 def test_bad_steps_csv_keeps_the_run_without_trajectories(tmp_path: Path) -> None:
     run_dir = write_run(tmp_path / "r")
     (run_dir / "steps.csv").write_text(",".join(STEP_COLUMNS[:-1]) + "\n")
