@@ -387,3 +387,33 @@ def test_kernel_class_estimate_is_the_observed_frequency_near_the_data():
         class_prior=[torch.full((3,), 1 / 3)], visited_classes=torch.randint(3, (40, 1)), class_sizes=[3],
     )  # fmt: skip
     assert merged.store.class_counts is not None and merged.store.class_counts[0].sum() == 40
+
+
+def test_arena_rollout_with_the_kernel_and_the_map_traces_as_one_graph(tmp_path, monkeypatch):
+    """The arena's defaults (kernel class estimate, the map's free cells) compile (aot_eager) to the eager result."""
+    from sim2real.agents.pilco.compiled import RolloutRunner
+    from sim2real.experiment.runner.episode import run_episode
+
+    monkeypatch.setenv("TORCHINDUCTOR_CACHE_DIR", str(tmp_path / "inductor"))
+    env = build_arena_env(case="1v2", backend="sim")
+    agent = make_agent(PilcoParams(**FAST), env, seed=0)
+    assert agent.params.class_estimate == "kernel" and agent.params.known_feasible
+    for episode in range(3):  # two random episodes, then one fit and search
+        run_episode(env, agent, learn=True, seed=0 if episode == 0 else None)
+    problem = agent.rollout_problem()
+    assert problem.feasible is not None and problem.prior is not None and problem.prior.kernel_classes
+    noise = agent.draw_noise()
+    runner = RolloutRunner(mode="true", cache_dir=str(tmp_path / "unused"), steps_per_episode=0, backend="aot_eager")
+    results = []
+    for evaluate in (
+        lambda: expected_return(problem, agent.policy.population(), noise),
+        lambda: runner.evaluate(problem, agent.policy.population(), noise),
+    ):
+        agent.policy.zero_grad()
+        objective = evaluate().objective
+        objective.sum().backward()
+        results.append((objective.detach(), torch.cat([p.grad.flatten() for p in agent.policy.parameters()])))
+    (eager, eager_grad), (compiled, compiled_grad) = results
+    assert runner.compiled and 0.0 < float(eager) <= 10.0
+    assert torch.allclose(eager, compiled, rtol=1e-5, atol=1e-6)
+    assert torch.allclose(eager_grad, compiled_grad, rtol=1e-4, atol=1e-5)
