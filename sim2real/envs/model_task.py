@@ -59,8 +59,9 @@ class ModelTask:
             scale to [-1, 1]; None: the observation space's bounds where finite, else the data's mean and
             standard deviation at the first model fit.
         feasible: optional :data:`FeasibleFn`, what the task knows of where the system can be (the arena: its
-            map's free cells). A learner's exploration prior is withheld from predicted states that cannot occur
-            (a move into a wall does not lead to a new place). None: every state can occur.
+            map's free cells). A learner leaves a predicted move that would end where the system cannot be in
+            the state it started from (a move into a wall keeps the robot in its cell, as the arena's backends
+            do). None: every state can occur.
         name: a label for logs.
     """
 
