@@ -59,6 +59,7 @@ def test_yaml_matches_the_dataclass_and_bad_values_name_their_key():
     params = build_params(PilcoParams, preset("algo", "pilco"), "algo")
     assert params == PilcoParams()  # every default lives in conf/algo/pilco.yaml too
     bad = [("dropout", 1.0), ("particles", 1), ("covariance", "full-ish"), ("relaxation", "x"), ("class_input", "x")]
+    bad += [("class_estimate", "gp"), ("class_decay", 0.0), ("class_decay", 1.5), ("class_decay", float("nan"))]
     for key, value in bad:
         with pytest.raises(ValueError, match=f"algo.{key}"):
             PilcoParams(**{key: value})

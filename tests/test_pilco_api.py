@@ -389,6 +389,25 @@ def test_kernel_class_estimate_is_the_observed_frequency_near_the_data():
     assert merged.store.class_counts is not None and merged.store.class_counts[0].sum() == 40
 
 
+def test_newer_observations_outweigh_older_ones_at_the_same_place():
+    visited, classes = torch.zeros(3, 1), torch.tensor([[2], [2], [1]])  # class 2 twice long ago, then class 1
+    prior = novelty_prior(
+        visited, centre=torch.zeros(1), scale=torch.ones(1), lengthscale=0.1, capacity=4,
+        class_prior=[torch.full((3,), 1 / 3)], visited_classes=classes, class_sizes=[3],
+        class_weights=torch.tensor([0.125, 0.125, 1.0]),
+    )  # fmt: skip
+    _, (estimate,) = prior.observed_classes(torch.zeros(1, 1))
+    assert torch.allclose(estimate[0], torch.tensor([0.0, 0.8, 0.2]))
+
+
+def test_class_weights_decay_per_episode_of_age():
+    env = build_arena_env(case="1v1", backend="sim")
+    agent = make_agent(PilcoParams(**FAST, class_decay=0.5), env, seed=0)
+    agent.episodes = [{"obs": np.zeros((2, 9)), "next_obs": np.zeros((2, 9))} for _ in range(3)]
+    weights = agent._class_weights()  # the reset and two next states per episode, oldest first
+    assert torch.allclose(weights, torch.tensor([0.25] * 3 + [0.5] * 3 + [1.0] * 3))
+
+
 def test_arena_rollout_with_the_kernel_and_the_map_traces_as_one_graph(tmp_path, monkeypatch):
     """The arena's defaults (kernel class estimate, the map's free cells) compile (aot_eager) to the eager result."""
     from sim2real.agents.pilco.compiled import RolloutRunner

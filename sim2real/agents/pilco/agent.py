@@ -414,7 +414,16 @@ class PilcoAgent:
             class_prior=self._class_prior(),
             visited_classes=torch.as_tensor(visited_classes, dtype=torch.int64) if kernel else None,
             class_sizes=list(self.task.classes) if kernel else None,
+            class_weights=self._class_weights() if kernel else None,
         )
+
+    def _class_weights(self) -> torch.Tensor:
+        """What each visited state's observed classes count, (N,): ``class_decay`` per episode of age (the newest
+        episode counts 1), floored at 1e-6 so that a place seen long ago keeps its classes."""
+        n = len(self.episodes)
+        ages = [np.full(len(ep["next_obs"]) + 1, n - 1 - i) for i, ep in enumerate(self.episodes)]
+        weights = np.maximum(self.params.class_decay ** np.concatenate(ages), 1e-6)
+        return torch.as_tensor(weights, dtype=torch.float32)
 
     def _class_prior(self) -> list[torch.Tensor]:
         """The task's prior, moved linearly from ``optimistic_prior`` to ``class_prior`` over the decay episodes."""

@@ -43,9 +43,11 @@ def visited_store(
     lengthscale: float,
     classes: torch.Tensor | None = None,
     class_sizes: list[int] | None = None,
+    class_weights: torch.Tensor | None = None,
 ) -> VisitedStore:
     """Build the store from visited scaled states (N, Dc), with their observed classes (N, n_categorical) long
-    and the class counts ``class_sizes`` when given."""
+    and the class counts ``class_sizes`` when given; ``class_weights`` (N,): what each observation counts
+    (default 1)."""
     points, inverse = torch.unique(scaled, dim=0, return_inverse=True)
     resolution = 0.0
     if points.shape[0] > capacity:
@@ -63,7 +65,8 @@ def visited_store(
         counts = []
         for j, size in enumerate(class_sizes):
             table = torch.zeros(capacity, size)
-            table.index_put_((inverse, classes[:, j]), torch.ones(len(inverse)), accumulate=True)
+            weights = torch.ones(len(inverse)) if class_weights is None else class_weights.float()
+            table.index_put_((inverse, classes[:, j]), weights, accumulate=True)
             counts.append(table)
     return VisitedStore(store, (store * store).sum(-1), int(points.shape[0]), resolution, counts)
 
@@ -134,11 +137,12 @@ def novelty_prior(
     class_prior: list[torch.Tensor],
     visited_classes: torch.Tensor | None = None,
     class_sizes: list[int] | None = None,
+    class_weights: torch.Tensor | None = None,
 ) -> NoveltyPrior:
     """The prior over visited scaled states (N, Dc), for a scaler with ``centre`` and ``scale`` (Dc,).
 
     ``visited_classes``: the classes observed at those states (N, n_categorical) long, with ``class_sizes``
     (C_j each): the prior then predicts them near the data (``kernel_classes``).
     """
-    store = visited_store(visited_scaled, capacity, lengthscale, visited_classes, class_sizes)
+    store = visited_store(visited_scaled, capacity, lengthscale, visited_classes, class_sizes, class_weights)
     return NoveltyPrior(store, centre.clone(), 1.0 / (scale * lengthscale), class_prior, store.class_counts is not None)

@@ -169,6 +169,9 @@ class PilcoParams:
     #: kernel-weighted with ``novelty_lengthscale`` (kernel: exact where seen, as a GP's posterior mean is), or
     #: the network's class heads (model: plain Deep PILCO; also what kernel falls back to without the prior)
     class_estimate: ClassEstimate = ClassEstimate.kernel
+    #: kernel: what an observation counts per episode of age (1 = all alike; below 1 newer data outweigh older at
+    #: the same place, e.g. a fine-tune's own episodes over its source's simulated ones)
+    class_decay: float = 0.5
     #: visited states kept for that prior (a fixed-size store; beyond it they are merged on a grid)
     novelty_capacity: int = 256
     #: ArenaEnv: that prior's weight on N_E = target (0 = uniform over 0..slots, 1 = R-max-like optimism), the
@@ -209,6 +212,7 @@ class PilcoParams:
         at_least("algo.data_episodes", self.data_episodes, 1, optional=True)
         for key in _NON_NEGATIVE:
             non_negative(f"algo.{key}", getattr(self, key))
+        within("algo.class_decay", self.class_decay, 0.0, 1.0, open_low=True)
         for key in ("novelty_optimism", "novelty_optimism_start"):
             within(f"algo.{key}", getattr(self, key), 0.0, 1.0)
         within("algo.discount", self.discount, 0.0, 1.0, open_low=True)
