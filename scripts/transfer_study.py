@@ -6,7 +6,8 @@ as ``sim2real-train -m`` multiruns through Hydra's joblib launcher (``--jobs`` i
 
 1. ``sim_<algo>``: trained on the simulator (``backend=sim``), the source of the transfers.
 2. ``real_<algo>``: real only, trained on the twin with the gap (``backend=twin gap=<level>``).
-3. ``finetune_<algo>``: the final agent of the same seed's sim run, trained further on the twin.
+3. ``finetune_<algo>``: the final agent of the same seed's sim run, trained further on the twin (Deep PILCO with
+   ``algo.class_decay=0.5``: its own twin episodes outweigh the sim episodes it starts with).
 4. ``zeroshot_<algo>``: that agent only tested on the twin (``transfer.mode=zero_shot``, as ``sim2real-eval``).
 
 Every twin job draws its field from its own seed (``backend.gap.seed=${seed}``), so the seeds average over fields
@@ -92,13 +93,18 @@ def stage_commands(args: argparse.Namespace) -> list[tuple[str, list[str]]]:
     algos = args.algos.split(",")
     episodes = {"pilco": args.pilco_episodes, "dqn": args.dqn_episodes}
     finetune = {"pilco": args.pilco_finetune_episodes, "dqn": args.dqn_finetune_episodes}
+    #: fine-tune settings per algorithm: Deep PILCO lets newer observations outweigh the source's (README)
+    finetune_extra = {"pilco": ["algo.class_decay=0.5"], "dqn": []}
     stages = [(f"sim_{a}", [f"algo={a}", "backend=sim", f"train.episodes={episodes[a]}"]) for a in algos]
     for algo in algos:
         twin = [f"algo={algo}", f"backend={args.target}", f"gap={args.gaps}", "backend.gap.seed=${seed}"]
         source = f"transfer.source={(args.out / f'sim_{algo}').resolve()}"
         stages += [
             (f"real_{algo}", [*twin, f"train.episodes={episodes[algo]}"]),
-            (f"finetune_{algo}", [*twin, "transfer.mode=finetune", source, f"train.episodes={finetune[algo]}"]),
+            (
+                f"finetune_{algo}",
+                [*twin, "transfer.mode=finetune", source, f"train.episodes={finetune[algo]}", *finetune_extra[algo]],
+            ),
             (f"zeroshot_{algo}", [*twin, "transfer.mode=zero_shot", source]),
         ]
     return [(stage, multirun(args, stage, overrides)) for stage, overrides in stages]

@@ -170,8 +170,8 @@ class PilcoParams:
     #: the network's class heads (model: plain Deep PILCO; also what kernel falls back to without the prior)
     class_estimate: ClassEstimate = ClassEstimate.kernel
     #: kernel: what an observation counts per episode of age (1 = all alike; below 1 newer data outweigh older at
-    #: the same place, e.g. a fine-tune's own episodes over its source's simulated ones)
-    class_decay: float = 0.5
+    #: the same place: 0.5 for a fine-tune, whose own episodes should outweigh its source's simulated ones)
+    class_decay: float = 1.0
     #: visited states kept for that prior (a fixed-size store; beyond it they are merged on a grid)
     novelty_capacity: int = 256
     #: ArenaEnv: that prior's weight on N_E = target (0 = uniform over 0..slots, 1 = R-max-like optimism), the
