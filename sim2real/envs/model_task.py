@@ -20,10 +20,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import torch
+
+if TYPE_CHECKING:
+    from sim2real.world.grid import Grid
 
 #: reward(state, action, next_state, class_probs) -> expected reward of the transition (...)
 RewardFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor, list[torch.Tensor]], torch.Tensor]
@@ -118,9 +121,9 @@ def arena_model_task(env: Any) -> ModelTask:
     )
 
 
-def free_cell_lookup(grid: Any) -> FeasibleFn:
-    """:data:`FeasibleFn` of a decision grid (:class:`sim2real.world.grid.Grid`): 1 where the continuous state's
-    first two dims (x, y, map frame, metres) lie in a free cell, 0 in a blocked cell or off the grid."""
+def free_cell_lookup(grid: Grid) -> FeasibleFn:
+    """:data:`FeasibleFn` of a decision grid: 1 where the continuous state's first two dims (x, y, map frame,
+    metres) lie in a free cell, 0 in a blocked cell or off the grid."""
     free = torch.from_numpy(np.array(grid.free, dtype=np.float32)).flatten()
     n_rows, n_cols = grid.shape
     size = float(grid.cell_size)

@@ -6,11 +6,10 @@ of a scaled predicted state s to the visited scaled states s_i, the class probab
 k p_model + (1 - k) q, with q the task's prior class distribution (an optimistic q, mass on the rewarding class,
 explores like R-max).
 
-A blocked move (into a wall or an obstacle) is the case that similarity misses: the network predicts the robot
-past the wall, a place never visited, so the prior stays optimistic there however often the move was tried. With
-``tried`` stores (discrete actions) the similarity of a transition is max(k(s'), k_a(s)), k_a the similarity of
-the current state s to the states where action a was taken: a prediction is trusted where its input (s, a) or its
-output s' has been seen, as a GP over the model's inputs would.
+With observed classes in the store (``class_estimate: kernel``), p_model is replaced by their kernel-weighted
+frequencies (Nadaraya-Watson with the same lengthscale, each observation weighted by its age): a class seen at a
+place is predicted there however few times it was seen and whatever its neighbours showed, as a GP's posterior
+mean would; the network's class heads smooth over neighbouring cells and under-predict a class seen once.
 """
 
 from __future__ import annotations
@@ -41,6 +40,7 @@ def visited_store(
     scaled: torch.Tensor,
     capacity: int,
     lengthscale: float,
+    *,
     classes: torch.Tensor | None = None,
     class_sizes: list[int] | None = None,
     class_weights: torch.Tensor | None = None,
@@ -63,9 +63,9 @@ def visited_store(
     counts = None
     if classes is not None and class_sizes is not None:
         counts = []
+        weights = torch.ones(len(inverse)) if class_weights is None else class_weights.float()
         for j, size in enumerate(class_sizes):
             table = torch.zeros(capacity, size)
-            weights = torch.ones(len(inverse)) if class_weights is None else class_weights.float()
             table.index_put_((inverse, classes[:, j]), weights, accumulate=True)
             counts.append(table)
     return VisitedStore(store, (store * store).sum(-1), int(points.shape[0]), resolution, counts)
@@ -144,5 +144,12 @@ def novelty_prior(
     ``visited_classes``: the classes observed at those states (N, n_categorical) long, with ``class_sizes``
     (C_j each): the prior then predicts them near the data (``kernel_classes``).
     """
-    store = visited_store(visited_scaled, capacity, lengthscale, visited_classes, class_sizes, class_weights)
+    store = visited_store(
+        visited_scaled,
+        capacity,
+        lengthscale,
+        classes=visited_classes,
+        class_sizes=class_sizes,
+        class_weights=class_weights,
+    )
     return NoveltyPrior(store, centre.clone(), 1.0 / (scale * lengthscale), class_prior, store.class_counts is not None)
