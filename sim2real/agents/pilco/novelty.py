@@ -91,14 +91,15 @@ class NoveltyPrior:
 
     def similarity(self, state: torch.Tensor) -> torch.Tensor:
         """k (...,) in [0, 1] for raw states (..., Dc)."""
-        return _kernel(self._scaled(state), self.store).max(-1).values.view(state.shape[:-1])
+        nearest = _squared_distances(self._scaled(state), self.store).min(-1).values
+        return torch.exp(-0.5 * nearest).view(state.shape[:-1])
 
     def observed_classes(self, state: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
         """(k (...,), [(..., C_j)]): the similarity and the kernel-weighted class frequencies of the visited
         states near raw states (..., Dc) (Nadaraya-Watson; uniform where no visited state is near)."""
         if self.store.class_counts is None:
             raise ValueError("this prior's store holds no observed classes")
-        weights = _kernel(self._scaled(state), self.store)  # (N, capacity)
+        weights = torch.exp(-0.5 * _squared_distances(self._scaled(state), self.store))  # (N, capacity)
         k = weights.max(-1).values.view(state.shape[:-1])
         estimates = []
         for counts in self.store.class_counts:
@@ -121,10 +122,10 @@ class NoveltyPrior:
         return [q + k * (p - q) for p, q in zip(probs, self.class_prior, strict=True)]
 
 
-def _kernel(u: torch.Tensor, store: VisitedStore) -> torch.Tensor:
-    """exp(-|u - u_i|^2 / 2) (N, capacity) to the store rows u_i, for rows u (N, Dc) in lengthscale units."""
+def _squared_distances(u: torch.Tensor, store: VisitedStore) -> torch.Tensor:
+    """|u - u_i|^2 (N, capacity) to the store rows u_i, for rows u (N, Dc) in lengthscale units."""
     sq = (u * u).sum(-1, keepdim=True) + store.squared_norms - 2.0 * (u @ store.points.T)
-    return torch.exp(-0.5 * sq.clamp(min=0.0))
+    return sq.clamp(min=0.0)
 
 
 def novelty_prior(
