@@ -1,8 +1,9 @@
-"""Model tasks of Gymnasium's classic-control envs: what a model-based learner needs besides the spaces.
+"""Model tasks of classic-control envs: what a model-based learner needs besides the spaces.
 
 Each function takes no arguments and returns the :class:`~sim2real.envs.model_task.ModelTask` of one registered
 env (a task config names it as ``model: "sim2real.envs.classic_control:pendulum"``). The rewards, terminations
-and start distributions are those of Gymnasium 1.x (``gymnasium/envs/classic_control/``), written in torch.
+and start distributions of Pendulum and CartPole are those of Gymnasium 1.x (``gymnasium/envs/classic_control/``),
+the cart-pole swing-up's those of :mod:`sim2real.envs.swingup`, written in torch.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import math
 
 import torch
 
+from sim2real.envs import swingup
 from sim2real.envs.model_task import ModelTask
 
 #: Pendulum-v1: torque limit (N m) and time limit (steps of 0.05 s)
@@ -78,4 +80,40 @@ def cartpole() -> ModelTask:
 
     return ModelTask(
         reward=reward, episode_length=CARTPOLE_STEPS, termination=termination, start=sample_start, name="CartPole-v1"
+    )
+
+
+#: the swing-up's state scaling (x m, x_dot m/s, cos, sin, theta_dot rad/s): about the range a swing-up covers
+SWINGUP_SCALE = ((-2.0, -4.0, -1.0, -1.0, -12.0), (2.0, 4.0, 1.0, 1.0, 12.0))
+
+
+def cartpole_swingup() -> ModelTask:
+    """Cart-pole swing-up (:mod:`sim2real.envs.swingup`): the env's saturating reward of the next state,
+    r = exp(-d^2 / (2 * 0.25^2)) with d (m) the distance from the pole's tip to its upright position.
+
+    Observation (x, x_dot, cos theta, sin theta, theta_dot): cart position (m) and velocity (m/s), the pole's angle
+    from upright as its cosine and sine, its angular velocity (rad/s); action: the force (N) in [-10, 10]. No
+    termination. Starts: (x, x_dot, theta, theta_dot) ~ N((0, 0, pi, 0), 0.1^2 I), hanging down (the env's reset).
+    """
+    length = swingup.POLE_LENGTH
+
+    def reward(
+        state: torch.Tensor, action: torch.Tensor, next_state: torch.Tensor, class_probs: list[torch.Tensor]
+    ) -> torch.Tensor:
+        tip_x = next_state[..., 0] + length * next_state[..., 3]
+        tip_y = length * next_state[..., 2] - length
+        return torch.exp(-0.5 * (tip_x**2 + tip_y**2) / swingup.REWARD_WIDTH**2)
+
+    def sample_start(n: int, generator: torch.Generator) -> torch.Tensor:
+        noise = torch.randn((n, 4), generator=generator) * swingup.START_STD
+        x, x_dot, theta_dot = noise[:, 0], noise[:, 1], noise[:, 3]
+        theta = math.pi + noise[:, 2]
+        return torch.stack([x, x_dot, torch.cos(theta), torch.sin(theta), theta_dot], dim=-1)
+
+    return ModelTask(
+        reward=reward,
+        episode_length=swingup.EPISODE_STEPS,
+        start=sample_start,
+        state_scale=SWINGUP_SCALE,
+        name="CartPoleSwingUp",
     )
