@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import logging
 import time
 from enum import StrEnum
 from typing import Any, NamedTuple
@@ -37,10 +38,14 @@ from sim2real.agents.pilco.search import (
     default_popsize,
     intra_op_threads,
 )
+from sim2real.agents.pilco.signal import reward_signal
 from sim2real.agents.pilco.task import PilcoTask, arena_task, is_arena_env, task_for_env
 from sim2real.envs.model_task import ModelTask
 
 STATE_FORMAT = "sim2real.pilco/1"  #: tag of :meth:`PilcoAgent.state_dict`, found again by ``algo.init_from``
+#: the reward-signal check reads at most this many of the newest transitions
+SIGNAL_TRANSITIONS = 20_000
+log = logging.getLogger("sim2real.agents.pilco")
 
 
 class PolicyShape(NamedTuple):
@@ -116,6 +121,7 @@ class PilcoAgent:
         self.episodes: list[dict[str, np.ndarray]] = []
         self.current: list[tuple[np.ndarray, Any, float, np.ndarray]] = []
         self.learn_steps = 0
+        self.warned_flat_reward = False
         self.settings = RolloutSettings(
             horizon=self.horizon,
             discount=params.discount,
@@ -192,6 +198,7 @@ class PilcoAgent:
         start = time.perf_counter()
         info = self._fit_model()
         info["model_fit_s"] = time.perf_counter() - start
+        info.update(self._check_reward_signal())
         start = time.perf_counter()
         with intra_op_threads(self.params.workers):
             info.update(self._improve_policy())
@@ -252,6 +259,23 @@ class PilcoAgent:
         )
         info["transitions"] = float(data.inputs.shape[0])
         return info
+
+    def _check_reward_signal(self) -> dict[str, float]:
+        """How much the reward varies with the state and with the action over the data (diagnostics), with a
+        warning (once per agent) when the state barely moves it: a sparse reward out of the planner's sight.
+        Not with the novelty prior, whose optimism is what explores where the data show no reward."""
+        episodes = self._model_episodes()
+        obs, actions, next_obs = (
+            np.concatenate([ep[key] for ep in episodes])[-SIGNAL_TRANSITIONS:] for key in ("obs", "actions", "next_obs")
+        )
+        signal = reward_signal(self.task, obs, actions, next_obs, self.n_actions)
+        if signal.flat and self._novelty_prior_off() and not self.warned_flat_reward:
+            log.warning(signal.message(self.horizon))
+            self.warned_flat_reward = True
+        return {"reward_state_spread": signal.state, "reward_action_spread": signal.action}
+
+    def _novelty_prior_off(self) -> bool:
+        return self.params.novelty_lengthscale <= 0 or not self.task.classes
 
     def _improve_policy(self) -> dict[str, float]:
         """Search a policy (``1 + policy_restarts`` runs); the best of them and the incumbent on fresh noise wins."""
@@ -360,8 +384,20 @@ class PilcoAgent:
         )
 
     def _start_particles(self) -> tuple[torch.Tensor, torch.Tensor]:
-        """K start states (K, Dc) and classes (K, n_categorical) from the start distribution."""
+        """K start states (K, Dc) and classes (K, n_categorical): ``start_visited`` of them visited states of the
+        data set (any step of any episode the model learns from), the rest from the start distribution."""
         k = self.params.particles
+        n_visited = round(k * self.params.start_visited)
+        cont, classes = self._distribution_starts(k - n_visited)
+        if n_visited == 0:
+            return cont, classes
+        visited = np.concatenate([ep["obs"] for ep in self._model_episodes()])
+        rows = torch.randint(len(visited), (n_visited,), generator=self.generator).numpy()
+        visited_cont, visited_classes = (torch.as_tensor(a) for a in self.task.split(visited[rows]))
+        return torch.cat([cont, visited_cont]), torch.cat([classes, visited_classes])
+
+    def _distribution_starts(self, k: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """K start states (K, Dc) and classes (K, n_categorical) from the start distribution."""
         if self.start_kind == "task":
             sampler = self.task.start_sampler("task")
             if sampler is None:
@@ -399,7 +435,7 @@ class PilcoAgent:
             )
 
     def _novelty_prior(self) -> NoveltyPrior | None:
-        if self.params.novelty_lengthscale <= 0 or not self.task.classes:
+        if self._novelty_prior_off():
             return None
         visited = np.concatenate([np.concatenate([ep["obs"][:1], ep["next_obs"]]) for ep in self.episodes])
         visited_cont, visited_classes = self.task.split(visited)
@@ -434,8 +470,12 @@ class PilcoAgent:
 
     # --- data ---
 
+    def _model_episodes(self) -> list[dict[str, np.ndarray]]:
+        """The episodes the model learns from: the last ``data_episodes`` (all when null)."""
+        return self.episodes[-self.params.data_episodes :] if self.params.data_episodes else self.episodes
+
     def _training_batch(self) -> TransitionBatch:
-        episodes = self.episodes[-self.params.data_episodes :] if self.params.data_episodes else self.episodes
+        episodes = self._model_episodes()
         obs = np.concatenate([ep["obs"] for ep in episodes])
         next_obs = np.concatenate([ep["next_obs"] for ep in episodes])
         actions = np.concatenate([ep["actions"] for ep in episodes])

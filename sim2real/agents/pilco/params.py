@@ -154,6 +154,10 @@ class PilcoParams:
     #: where rollouts start: the observed resets, a Gaussian fitted to them, the task's own sampler (task);
     #: null = the task's choice (ModelTask.start)
     start_distribution: StartDistribution | None = None
+    #: fraction of the K start particles drawn from the states visited in the data (any step of any episode)
+    #: instead of the start distribution: with a horizon shorter than the episode, the policy is then also
+    #: optimised where episodes go after the horizon (0 = the start distribution only, PILCO's objective)
+    start_visited: float = 0.0
     moment_matching: bool = True
     covariance: Covariance = Covariance.full  #: full (Cholesky) or diag
     jitter: float = 1e-6  #: added to the moment-matched covariance diagonal, raw state units squared
@@ -216,6 +220,7 @@ class PilcoParams:
         for key in ("novelty_optimism", "novelty_optimism_start"):
             within(f"algo.{key}", getattr(self, key), 0.0, 1.0)
         within("algo.discount", self.discount, 0.0, 1.0, open_low=True)
+        within("algo.start_visited", self.start_visited, 0.0, 1.0)
         one_of("algo.compile", self.compile, COMPILE_MODES)
         require(bool(str(self.compile_cache).strip()), "algo.compile_cache must be a directory path")
         require(self.init_from is not None or not self.init_model, "algo.init_model = true needs algo.init_from")
