@@ -8,7 +8,7 @@ BIN    := $(VENV)/bin
 TORCH_SPEC ?= torch==2.13.0
 ARGS ?=
 
-.PHONY: train test lint bench bench-dqn scale-joblib scale-submitit scale-ray bench-launchers clean
+.PHONY: train test lint docs docs-serve bench bench-dqn scale-joblib scale-submitit scale-ray bench-launchers clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,9 +20,17 @@ $(BIN)/.installed: pyproject.toml
 train: $(BIN)/.installed
 	$(BIN)/sim2real-train $(ARGS)
 
-# the README's test command: lint (ruff), the layer contract (import-linter), types (mypy), then the tests
-test: lint
+# the README's test command: lint (ruff), the layer contract (import-linter), types (mypy), the docs site (strict:
+# a broken link, anchor or reference fails), then the tests
+test: lint docs
 	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q $(ARGS)
+
+# the documentation site, from docs/ and the docstrings, into build/site/ (mkdocs.yml: strict)
+docs: $(BIN)/.installed
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
+
+docs-serve: $(BIN)/.installed
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs serve
 
 lint: $(BIN)/.installed
 	$(BIN)/python -m ruff check .

@@ -1,4 +1,4 @@
-"""scripts/reproduce_paper.py: the commands it builds (the study itself is run by hand, see the README)."""
+"""scripts/reproduce_paper.py: the commands it builds (the study itself is run by hand, see docs/results/paper.md)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 # A Gazebo-like simulator: low noise, no navigation failures, 2.4x real time (the paper's Gazebo). Every key and
-# its default is a field of sim2real.robots.sim.SimParams (README: "Backends"); override any as backend.<key>=...
+# its default is a field of sim2real.robots.sim.SimParams (docs/guide/arena.md); override any as backend.<key>=...
 defaults:
   - /schema/backend/sim@_here_
   - _self_

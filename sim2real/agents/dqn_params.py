@@ -14,7 +14,7 @@ class DQNParams:
     Every field is overridable as ``algo.<field>=...``.
     """
 
-    name: str = "dqn"
+    name: str = "dqn"  #: the algorithm (every DQL preset: ``dqn``); the CSV ``algo`` column
     #: default of ``train.episodes`` for this algorithm (the paper stopped its real-robot DQL runs after 400)
     train_episodes: int = 400
     #: hidden layer widths of the Q-network (ReLU); the paper: [128, 128] in simulation, [16, 16] on the robot
@@ -27,9 +27,9 @@ class DQNParams:
     batch_size: int = 64  #: transitions sampled (with replacement while the buffer is small) per update
     updates_per_step: int = 1  #: gradient updates per environment step
     learning_starts: int = 1  #: transitions in the buffer before the first update
-    target_update_freq: int = 0  #: updates between target-network syncs; 0 = no target network
+    target_update_freq: int = 0  #: updates between target-network syncs; 0 = no target network (plain DQN)
     is_double: bool = False  #: Double DQN (only meaningful with a target network)
-    huber_loss_delta: float | None = None  #: None = MSE TD loss
+    huber_loss_delta: float | None = None  #: null: MSE TD loss; a number: Huber loss with this delta
 
     def __post_init__(self) -> None:
         require(self.name == "dqn", f"algo.name = {self.name!r} must be 'dqn' for these parameters")

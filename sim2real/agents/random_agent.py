@@ -15,7 +15,7 @@ from sim2real.core.checks import at_least, require
 class RandomParams:
     """``conf/algo/random.yaml``: no settings besides the name."""
 
-    name: str = "random"
+    name: str = "random"  #: the algorithm; the CSV ``algo`` column
     #: default of ``train.episodes`` for this algorithm (as many as DQL)
     train_episodes: int = 400
 

@@ -35,17 +35,19 @@ class TaskParams:
     """``conf/task/<name>.yaml``: which environment a run trains on.
 
     Attributes:
-        name: the task's name; the CSV ``case`` column and the run dir name of a Gymnasium task.
+        name: the task's name: the CSV ``case`` column (the ``backend`` column says ``gym``) and the run dir name
+            of a Gymnasium task (``<time>_<algo>_<name>_gym_s<seed>``).
         env_id: a registered Gymnasium id (``Pendulum-v1``); null = the built-in arena.
         episode_length: steps per episode (Gymnasium's ``max_episode_steps``); null = the env's own limit.
-        env_kwargs: keyword arguments of ``gym.make``.
-        step_s: seconds of system time per step, logged as ``exec_s`` (a real pendulum's control period); 0 = none.
+        env_kwargs: keyword arguments of ``gym.make`` (add new ones with ``+task.env_kwargs.g=9.81``).
+        step_s: seconds of system time per step, logged as ``exec_s`` (a real pendulum's control period: Pendulum
+            0.05, CartPole 0.02), so that reward against minutes means minutes of interaction; 0 = none.
         optimal_return: the best possible episodic return where it is known (CartPole: the episode length), for
             the ``optimal_reward`` column and the plots' reference line; null = unknown (the column stays empty).
         model: ``"module:function"`` returning the task's differentiable reward and termination
-            (a :class:`sim2real.envs.model_task.ModelTask`) for model-based agents; null = none.
+            (a :class:`sim2real.envs.model_task.ModelTask`) for model-based agents (Deep PILCO); null = none.
         discrete_actions: for a Box action space, offer this many evenly spaced actions per dimension instead
-            (a Discrete space, as DQN needs); null = the env's own space.
+            (a Discrete space, as DQN needs; ``action`` in steps.csv is then the index); null = the env's own space.
     """
 
     name: str = ARENA

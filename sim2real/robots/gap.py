@@ -236,7 +236,13 @@ def _wall_boxes(bounds: Rect) -> list[np.ndarray]:
 
 
 def draw_field(
-    *, params: GapParams, arena: Arena, grid: Grid, enemy_boxes: list[np.ndarray], lidar: LidarSpec, start_xy
+    *,
+    params: GapParams,
+    arena: Arena,
+    grid: Grid,
+    enemy_boxes: list[np.ndarray],
+    lidar: LidarSpec,
+    start_xy: tuple[float, float],
 ) -> Field:
     """Draw the field of ``params`` for the nominal ``arena``, ``grid``, enemies and ``lidar``.
 

@@ -24,12 +24,16 @@ class GapParams:
 
     Attributes:
         name: the preset's name (``none``, ``mild``, ``strong``); labels runs in plots.
-        seed: draws the field (every std below); the same seed gives the same field.
-        obstacle_shift_m: std of each map obstacle's displacement along x and along y, m.
-        obstacle_rotation_deg: std of each obstacle's rotation about its centre, degrees.
+        seed: draws the field (every std below); the same seed gives the same field (the transfer study uses
+            ``backend.gap.seed=${seed}``).
+        obstacle_shift_m: std of each map obstacle's displacement along x and along y, m (obstacles butted against
+            the perimeter wall only slide along it).
+        obstacle_rotation_deg: std of each obstacle's rotation about its centre, degrees (none for those on the
+            wall).
         field_scale: std of the field's relative scale error about its centre (0.01: 1 %; obstacle positions and
             walls move, their sizes do not).
-        extra_boxes: boxes the map does not know, placed at random on the field (off the start cell and enemies).
+        extra_boxes: boxes the map does not know, at uniform positions and yaws, clear of the start, obstacles and
+            enemies.
         extra_box_size_m: [smallest, largest] side of an extra box, m (each side uniform in the range).
         missing_obstacles: map obstacles that are not on the field (chosen at random).
         map_yaml: the field's walls and obstacles from this ROS map_server map instead of the nominal arena
@@ -48,7 +52,7 @@ class GapParams:
         enemy_shift_m: std of each enemy's displacement from its case position, m.
         enemy_rotation_deg: std of each enemy's yaw error, degrees.
         localisation_bias_m: std of the fixed localisation error along x and y, m (the robot believes it is at
-            the truth plus this, so it stops off the cell centre by it).
+            the truth plus this, so it stops off the cell centre by it; halved until the robot fits at its start).
         localisation_yaw_bias_deg: std of the fixed yaw error of the localisation, degrees.
         localisation_drift_m: std per move of a random walk added to the localisation error, m; it restarts at
             every episode's start (the robot is re-localised there).

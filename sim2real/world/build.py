@@ -13,29 +13,30 @@ from sim2real.world.rosmap import load_ros_map
 
 @dataclass
 class ArenaParams:
-    """An arena description (``conf/arena/*.yaml``): see conf/arena/icra2019.yaml for each field.
-
-    Grid placement: ``grid_origin`` (field frame, metres: the lower-left corner of cell (0, 0)) and
-    ``grid_shape`` ([n_rows, n_cols]) fix the decision grid; null derives them from the field (whole cells that
-    fit, placed by ``grid_align``: ``centre`` or ``lower_left``; ``grid_slack``: a field up to this fraction of a
-    cell short still gets the cell). ``map_offset``: with ``map_yaml``, the map's frame is the field frame shifted
-    by this (metres); null: the map's inner wall corner (the lower-left corner of its free interior) becomes the
-    origin, the field frame's definition (the RoboRTS map of the ICRA 2019 field: 0.10, 0.10).
+    """An arena description (``conf/arena/*.yaml``), field frame: origin at the inner corner of the perimeter wall,
+    x along the long side, y up, metres; rectangles are ``[x_min, y_min, x_max, y_max]``.
     """
 
-    name: str = "icra2019"
-    size: list[float] = field(default_factory=lambda: [8.0, 5.0])
+    name: str = "icra2019"  #: the arena's name
+    size: list[float] = field(default_factory=lambda: [8.0, 5.0])  #: the field's interior [x, y], m (map_yaml: unused)
+    #: side of a decision-grid cell, m (1.0: the 8 x 5 grid of the 1 m zones; one move is then about 10 s)
     cell_size: float = 1.0
+    #: a ROS map_server YAML whose walls and obstacles replace ``size`` and ``obstacles``; null = the lists here
     map_yaml: str | None = None
+    #: with ``map_yaml``: the map's frame is the field frame shifted by this [x, y], m; null: the map's inner wall
+    #: corner (the lower-left corner of its free interior) becomes the origin (the RoboRTS map: 0.10, 0.10)
     map_offset: list[float] | None = field(default_factory=lambda: [0.0, 0.0])
+    #: [x, y] of the lower-left corner of cell (0, 0), m; null = derived from the field (``grid_align``)
     grid_origin: list[float] | None = None
+    #: [n_rows, n_cols] of the decision grid; null = as many whole cells as fit
     grid_shape: list[int] | None = None
+    #: where a derived grid sits on the field: centred, or from the field's lower-left corner
     grid_align: GridAlign = GridAlign.centre
-    grid_slack: float = 0.0
-    robot_size: list[float] = field(default_factory=lambda: [0.60, 0.45])
-    enemy_size: list[float] = field(default_factory=lambda: [0.60, 0.45])
-    obstacles: dict[str, list[float]] = field(default_factory=dict)
-    zones: dict[str, list[float]] = field(default_factory=dict)
+    grid_slack: float = 0.0  #: a field up to this fraction of a cell short still gets the cell
+    robot_size: list[float] = field(default_factory=lambda: [0.60, 0.45])  #: footprint [length along x, width], m
+    enemy_size: list[float] = field(default_factory=lambda: [0.60, 0.45])  #: enemy box [length, width], m
+    obstacles: dict[str, list[float]] = field(default_factory=dict)  #: name -> rectangle, m (map_yaml: unused)
+    zones: dict[str, list[float]] = field(default_factory=dict)  #: name -> rectangle, m (start, buff, supply zones)
 
     def __post_init__(self) -> None:
         positive("arena.cell_size", self.cell_size)

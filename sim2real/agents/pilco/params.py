@@ -88,7 +88,7 @@ class PilcoParams:
     ``algo=pilco_control`` holds the continuous-control settings (Pendulum, CartPole).
     """
 
-    name: str = "pilco"
+    name: str = "pilco"  #: the algorithm (every Deep PILCO preset: ``pilco``); the CSV ``algo`` column
     #: default of ``train.episodes`` (Deep PILCO needs few; the paper found the optimum within ~11-15 episodes)
     train_episodes: int = 30
     #: episodes of uniformly random actions before the first model fit
@@ -99,12 +99,12 @@ class PilcoParams:
     categorical_inputs: bool = False
 
     # --- dynamics model: MC-dropout BNN predicting the change of the continuous state ---
-    hidden: list[int] = field(default_factory=lambda: [200, 200])
+    hidden: list[int] = field(default_factory=lambda: [200, 200])  #: dynamics net hidden widths (ReLU)
     dropout: float = 0.1  #: drop probability of every hidden unit
-    weight_decay: float = 1e-4
-    model_lr: float = 1e-3
+    weight_decay: float = 1e-4  #: the dynamics nets' Adam weight decay (L2)
+    model_lr: float = 1e-3  #: the dynamics nets' Adam learning rate
     model_iterations: int = 150  #: Adam steps per model fit (warm-started across episodes)
-    model_batch: int = 100
+    model_batch: int = 100  #: transitions per model-fit step
     data_episodes: int | None = None  #: fit on the last N episodes only; null = all
     min_noise_std: float = 1e-3  #: lower bound of the learned aleatoric std, normalised units
     #: what the categorical heads read: the predicted next continuous state (an observation model, as N_E
@@ -117,8 +117,8 @@ class PilcoParams:
     known_feasible: bool = True
 
     # --- policy ---
-    policy_hidden: list[int] = field(default_factory=lambda: [64, 64])
-    policy_lr: float = 1e-2
+    policy_hidden: list[int] = field(default_factory=lambda: [64, 64])  #: policy net hidden widths (tanh)
+    policy_lr: float = 1e-2  #: the policy's Adam learning rate (optimizer = adam)
     policy_iterations: int = 60  #: Adam steps per episode (optimizer = adam)
     policy_reset: bool = True  #: re-initialise policy and its optimiser before every update (else warm start)
     #: extra searches per episode, each from a fresh policy; the best of all (and the incumbent) on fresh noise wins
@@ -128,10 +128,9 @@ class PilcoParams:
     logit_bound: float | None = 3.0  #: policy logits = b tanh(raw / b), keeps the softmax from saturating
     policy_input_gain: float = 5.0  #: multiplies the scaled state (about [-1, 1]) before the policy network
     execution: Execution = Execution.greedy  #: training moves: greedy (argmax) or sample from the policy
-    relaxation: Relaxation = (
-        Relaxation.expectation
-    )  #: discrete actions: exact expectation over actions, or gumbel (straight-through)
-    gumbel_temperature: float = 0.5
+    #: discrete actions: exact expectation over actions, or gumbel (straight-through)
+    relaxation: Relaxation = Relaxation.expectation
+    gumbel_temperature: float = 0.5  #: temperature of the Gumbel-softmax samples (relaxation = gumbel)
 
     # --- policy search ---
     #: adam: gradient ascent through the rollout; cmaes: pycma's CMA-ES on the flattened policy parameters, each
@@ -150,10 +149,11 @@ class PilcoParams:
     # --- particle evaluation ---
     particles: int = 20  #: K
     horizon: int | None = None  #: planning horizon, steps; null = the task's episode length (the only source)
-    discount: float = 1.0
+    discount: float = 1.0  #: per-step discount of the predicted reward, in (0, 1]
     #: where rollouts start: the observed resets, a Gaussian fitted to them, the task's own sampler (task);
     #: null = the task's choice (ModelTask.start)
     start_distribution: StartDistribution | None = None
+    #: refit the particles to one Gaussian every step (PILCO's choice); false keeps per-particle Gaussians
     moment_matching: bool = True
     covariance: Covariance = Covariance.full  #: full (Cholesky) or diag
     jitter: float = 1e-6  #: added to the moment-matched covariance diagonal, raw state units squared

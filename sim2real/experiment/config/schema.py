@@ -36,7 +36,9 @@ from sim2real.world.case import Case
 class TrainSection:
     """``train.*``: the training phase."""
 
-    episodes: int = 400  #: training episodes; the config defaults it to ``algo.train_episodes``
+    #: training episodes; ``conf/config.yaml`` sets it to ``${algo.train_episodes}``, each algorithm's own default
+    #: (Deep PILCO 30, DQL and random 400: the paper stopped its real-robot DQL runs at 400)
+    episodes: int = 400
 
     def __post_init__(self) -> None:
         at_least("train.episodes", self.episodes, 1)
@@ -57,7 +59,7 @@ class OutputSection:
     """``output.*``: what the run prints (files are always written)."""
 
     progress: bool = True  #: a tqdm bar over episodes when stderr is a terminal, plain lines otherwise
-    log_every: int = 10  #: plain progress lines every N episodes when no bar is shown (0: none)
+    log_every: int = 10  #: without a bar, a plain progress line every N episodes (and the last); 0: none
 
     def __post_init__(self) -> None:
         non_negative("output.log_every", self.log_every)
@@ -75,10 +77,12 @@ class TransferMode(StrEnum):
 class TransferSection:
     """``transfer.*``: start from the final agent of another run (policy transfer, e.g. simulator to twin).
 
-    ``mode``: ``none`` (learn from scratch), ``finetune`` (load the source run's final agent, then train
-    ``train.episodes`` episodes and test), ``zero_shot`` (load it and run only the ``eval.episodes`` test episodes:
-    nothing is learnt). ``source``: the trained run's directory, or a folder holding runs (the one with this
-    run's ``algo.name``, ``case.name`` and ``seed`` is taken, so a multirun can pair every job with its source).
+    Attributes:
+        mode: ``none`` (learn from scratch), ``finetune`` (load the source run's final agent, then train
+            ``train.episodes`` episodes and test), ``zero_shot`` (load it and run only the ``eval.episodes`` test
+            episodes: nothing is learnt).
+        source: the trained run's directory, or a folder holding runs (the one with this run's ``algo.name``,
+            ``case.name`` and ``seed`` is taken, so a multirun can pair every job with its source).
     """
 
     mode: TransferMode = TransferMode.none
@@ -105,22 +109,23 @@ MAX_SEED = 2**32 - 1
 class TrainConfig:
     """The primary config of ``sim2real-train`` (``conf/config.yaml``)."""
 
-    seed: int = 0  #: seeds python, numpy (also tianshou's exploration), torch and the environment
+    seed: int = 0  #: seeds python, numpy (tianshou's exploration), torch, the replay buffer and the environment
     train: TrainSection = field(default_factory=TrainSection)
     eval: EvalSection = field(default_factory=EvalSection)
     resume: str | None = None  #: a run dir to continue (``sim2real-train resume=<run dir>``)
     output: OutputSection = field(default_factory=OutputSection)
     torch_threads: int = 1  #: torch.set_num_threads; 1 is fastest for these tiny networks
     #: torch.set_flush_denormal: denormal floats (trained networks produce them) made Deep PILCO's fits 2-3x slower
+    #: on x86
     torch_flush_denormal: bool = True
     #: the environment: the built-in arena (default) or a Gymnasium task (``task=pendulum``)
     task: TaskParams = field(default_factory=TaskParams)
     transfer: TransferSection = field(default_factory=TransferSection)
-    arena: ArenaParams = MISSING
-    case: Case = MISSING
-    detection: DetectionParams = MISSING
-    backend: Any = MISSING
-    algo: Any = MISSING
+    arena: ArenaParams = MISSING  #: the field: walls, obstacles, zones and the decision grid
+    case: Case = MISSING  #: where the robot starts, where the enemies stand, how many to see
+    detection: DetectionParams = MISSING  #: the LiDAR enemy detector
+    backend: Any = MISSING  #: what executes the moves: a simulator (``sim``, ``twin``) or a robot (``ros*``)
+    algo: Any = MISSING  #: the learning algorithm and its settings
 
     def __post_init__(self) -> None:
         at_least("torch_threads", self.torch_threads, 1)
@@ -138,9 +143,9 @@ class EvalAppConfig:
     seed: int | None = None  #: seeds the test episodes; None = the run's own seed
     eval: EvalSection = field(default_factory=EvalSection)
     output: OutputSection = field(default_factory=OutputSection)
-    torch_threads: int = 1
-    torch_flush_denormal: bool = True
-    backend: Any = MISSING
+    torch_threads: int = 1  #: torch.set_num_threads, as in sim2real-train
+    torch_flush_denormal: bool = True  #: torch.set_flush_denormal, as in sim2real-train
+    backend: Any = MISSING  #: where the run's agent is tested (default ``twin``)
 
 
 def packaged_options(group: str) -> list[str]:

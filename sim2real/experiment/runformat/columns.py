@@ -1,4 +1,6 @@
-"""The columns of the two CSV files every run writes, and the builders of one row of each (units: README).
+"""The columns of the two CSV files every run writes, and the builders of one row of each.
+
+Units and meanings: docs/guide/run-format.md.
 
 Both builders return every column but the ones the caller adds (a step row's ``episode`` and ``phase``), so a
 row written anywhere (the runner, a test fixture) has one shape.
