@@ -12,6 +12,8 @@ os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # before anything imports numba
 
 # hypothesis keeps its example database and caches in ./.hypothesis by default: tests write only to temporary dirs
 os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", os.path.join(tempfile.gettempdir(), "sim2real-hypothesis"))
+# the per-user cache (Deep PILCO's torch.compile cache by default) goes to a temporary dir, never the real ~/.cache
+os.environ["XDG_CACHE_HOME"] = os.path.join(tempfile.gettempdir(), "sim2real-test-cache")
 
 from support.cli import TRAIN, subprocess_env
 

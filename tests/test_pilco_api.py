@@ -307,12 +307,11 @@ def test_cartpole_model_task_ends_where_the_env_ends():
         pytest.param("inductor", marks=pytest.mark.slow),  # generated C++ kernels: a cold compile takes a minute
     ],
 )
-def test_compiled_and_eager_rollouts_agree(tmp_path, monkeypatch, backend):
+def test_compiled_and_eager_rollouts_agree(tmp_path, backend):
     from sim2real.agents.pilco.compiled import RolloutRunner, compiler_available
 
     if backend == "inductor" and not compiler_available():
         pytest.skip("torch.compile needs a C++ compiler")
-    monkeypatch.setenv("TORCHINDUCTOR_CACHE_DIR", str(tmp_path / "inductor"))
 
     def reward(state, action, next_state, class_probs):
         return -(next_state[..., 0] ** 2) - 0.1 * action[..., 0] ** 2
@@ -323,7 +322,7 @@ def test_compiled_and_eager_rollouts_agree(tmp_path, monkeypatch, backend):
     problem, policy = line_problem(reward, ends, horizon=3, step=0.5)
     noise = zero_noise(3)
     noise.resample.normal_(generator=torch.Generator().manual_seed(0))
-    runner = RolloutRunner(mode="true", cache_dir=str(tmp_path / "unused"), steps_per_episode=0, backend=backend)
+    runner = RolloutRunner(mode="true", cache_dir=str(tmp_path / "inductor"), steps_per_episode=0, backend=backend)
     results = []
     for evaluate in (
         lambda: expected_return(problem, policy.population(), noise),
@@ -335,6 +334,8 @@ def test_compiled_and_eager_rollouts_agree(tmp_path, monkeypatch, backend):
         results.append((objective.detach(), torch.cat([p.grad.flatten() for p in policy.parameters()])))
     (eager, eager_grad), (compiled, compiled_grad) = results
     assert runner.compiled and runner.new_graphs == 1
+    if backend == "inductor":  # algo.compile_cache is where the kernels went, though an optimiser existed before
+        assert any((tmp_path / "inductor").rglob("*.py"))
     assert torch.allclose(eager, compiled, rtol=1e-5, atol=1e-6)
     assert torch.allclose(eager_grad, compiled_grad, rtol=1e-4, atol=1e-6)
 
@@ -408,12 +409,11 @@ def test_class_weights_decay_per_episode_of_age():
     assert torch.allclose(weights, torch.tensor([0.25] * 3 + [0.5] * 3 + [1.0] * 3))
 
 
-def test_arena_rollout_with_the_kernel_and_the_map_traces_as_one_graph(tmp_path, monkeypatch):
+def test_arena_rollout_with_the_kernel_and_the_map_traces_as_one_graph(tmp_path):
     """The arena's defaults (kernel class estimate, the map's free cells) compile (aot_eager) to the eager result."""
     from sim2real.agents.pilco.compiled import RolloutRunner
     from sim2real.experiment.runner.episode import run_episode
 
-    monkeypatch.setenv("TORCHINDUCTOR_CACHE_DIR", str(tmp_path / "inductor"))
     env = build_arena_env(case="1v2", backend="sim")
     agent = make_agent(PilcoParams(**FAST), env, seed=0)
     assert agent.params.class_estimate == "kernel" and agent.params.known_feasible
@@ -422,7 +422,7 @@ def test_arena_rollout_with_the_kernel_and_the_map_traces_as_one_graph(tmp_path,
     problem = agent.rollout_problem()
     assert problem.feasible is not None and problem.prior is not None and problem.prior.kernel_classes
     noise = agent.draw_noise()
-    runner = RolloutRunner(mode="true", cache_dir=str(tmp_path / "unused"), steps_per_episode=0, backend="aot_eager")
+    runner = RolloutRunner(mode="true", cache_dir=str(tmp_path / "cache"), steps_per_episode=0, backend="aot_eager")
     results = []
     for evaluate in (
         lambda: expected_return(problem, agent.policy.population(), noise),

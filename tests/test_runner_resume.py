@@ -28,6 +28,7 @@ def test_sigkill_mid_episode_then_resume_gives_the_uninterrupted_rows(train_cli,
     process.communicate(timeout=30)
     assert len(pd.read_csv(run_dir / "episodes.csv")) < 15, "the run ended before it was killed"
     assert len(pd.read_csv(run_dir / "steps.csv")) % 10 != 0  # killed mid-episode: a partial episode on disk
+    finished = len(pd.read_csv(run_dir / "episodes.csv"))
     assert train_cli([f"resume={run_dir}"]) == 0  # in this process: quicker, same code path
     _, err = reference.communicate(timeout=120)
     assert reference.returncode == 0, err
@@ -39,9 +40,14 @@ def test_sigkill_mid_episode_then_resume_gives_the_uninterrupted_rows(train_cli,
     diagnostics = [(d / "diagnostics.jsonl").read_text() for d in (run_dir, reference_dir)]
     assert diagnostics[0] == diagnostics[1]  # DQN's losses too: the same updates on the same batches
 
-    before = [(run_dir / name).read_bytes() for name in ("episodes.csv", "steps.csv")]
+    setup = pd.read_csv(run_dir / "setup.csv")  # one row per process, kept across the resume
+    assert list(setup["session"]) == [0, 1] and list(setup["resumed_at"]) == [0, finished]
+    assert list(setup["compile_cache"]) == ["none", "none"] and (setup["compile_s"] == 0.0).all()
+    assert (setup["setup_s"] > 0).all() and pd.to_datetime(setup["started_at"]).is_monotonic_increasing
+
+    before = [(run_dir / name).read_bytes() for name in ("episodes.csv", "steps.csv", "setup.csv")]
     assert train_cli([f"resume={run_dir}"]) == 0  # resuming a finished run changes nothing
-    assert [(run_dir / name).read_bytes() for name in ("episodes.csv", "steps.csv")] == before
+    assert [(run_dir / name).read_bytes() for name in ("episodes.csv", "steps.csv", "setup.csv")] == before
 
 
 def test_resume_refuses_config_changes(run_train, tmp_path):

@@ -1,12 +1,15 @@
 """What every learning algorithm provides to the runner.
 
 The runner owns the episode loop, the clocks, the CSV files and the checkpoints; an agent only acts, observes
-each transition and learns. Time spent inside these methods is the episode's ``compute_s``.
+each transition and learns. Time spent inside these methods is the episode's ``compute_s``. An agent with work to
+do before its first episode (compiling) also provides :class:`Preparable`'s ``prepare``: the runner calls it
+during set-up, and its time is recorded in the run's ``setup.csv``, never in an episode.
 """
 
 from __future__ import annotations
 
-from typing import Any, Protocol, TypeAlias
+from dataclasses import dataclass
+from typing import Any, Literal, Protocol, TypeAlias, runtime_checkable
 
 import numpy as np
 
@@ -47,3 +50,32 @@ class Agent(Protocol):
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`state_dict` returned."""
         ...
+
+
+#: what an agent's set-up found in its compile cache: ``cold`` (compiled anew), ``warm`` (loaded), ``none``
+CompileCache: TypeAlias = Literal["cold", "warm", "none"]
+
+
+@dataclass(frozen=True)
+class Preparation:
+    """What :meth:`Preparable.prepare` spent: ``compile_s`` wall seconds and ``compile_cpu_s`` CPU seconds (this
+    process, all threads, and the compilers it ran) compiling, and what the compile cache held (``compile_cache``)."""
+
+    compile_s: float = 0.0
+    compile_cpu_s: float = 0.0
+    compile_cache: CompileCache = "none"
+
+
+@runtime_checkable
+class Preparable(Protocol):
+    """Optional: an agent that does set-up work before its first episode (compiling for the run's shapes)."""
+
+    def prepare(self) -> Preparation:
+        """Do the set-up work now, so that no episode pays for it; say what it cost. Changes no random state and
+        nothing the agent's :meth:`Agent.state_dict` holds (a prepared and an unprepared agent act alike)."""
+        ...
+
+
+def prepare_agent(agent: Agent) -> Preparation:
+    """Call ``agent.prepare()`` when the agent is :class:`Preparable`; nothing to do otherwise."""
+    return agent.prepare() if isinstance(agent, Preparable) else Preparation()

@@ -26,15 +26,17 @@ def launch(cfg: DictConfig, run_dir: Path, *, resume: bool, program: str = "sim2
         RunSetupError, RobotUnavailable: while setting up (nothing recorded yet).
     """
     from sim2real.experiment.runner.run import RunExists, RunStopped, run_training
+    from sim2real.experiment.runner.setup import SetupClock
 
     with hold_run_dir(run_dir):
         if not resume and (held := recorded_run(run_dir)):  # before connecting to any robot
             raise RunExists(f"{run_dir} already holds a run ({held}); continue it with resume={run_dir}")
+        setup = SetupClock.start()  # set-up: world, backend connection, agent, warm start, restore, compile
         built = build_run(cfg, run_dir)
         if not resume:  # a resumed run says so once its checks have passed (sim2real.experiment.runner.run)
             log.info("starting a run in %s", run_dir)
         try:
-            run_training(built.spec, built.env, built.agent, resume=resume)
+            run_training(built.spec, built.env, built.agent, resume=resume, setup=setup)
         except RunStopped as err:
             if resume or err.episodes_kept:
                 log.error("%s", err)

@@ -1,1 +1,1 @@
-"""Types every layer shares: poses, scans, errors."""
+"""What every layer shares: poses, scans, errors, value checks, the CPU clock."""

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import random
 import time
 from enum import StrEnum
 from typing import Any, NamedTuple
@@ -12,6 +13,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from sim2real.agents.base import Preparation
 from sim2real.agents.pilco.compiled import RolloutRunner
 from sim2real.agents.pilco.data import RecordedSteps, seed_episodes
 from sim2real.agents.pilco.model import DropoutDynamics, TransitionBatch, fit_model, freeze_dynamics
@@ -158,7 +160,41 @@ class PilcoAgent:
         if model_state is not None:
             self.model.load_state_dict(model_state)
 
-    # --- Agent protocol ---
+    # --- Agent protocol (and Preparable) ---
+
+    def prepare(self) -> Preparation:
+        """Compile the rollout for this run's shapes now (when ``algo.compile`` compiles), so that no episode pays
+        for it: the runner calls this during set-up. Uses a copy of the policy, a stand-in visited-state store and
+        its own noise; no random state (the agent's or the global generators) and no learned value changes."""
+        if not self.runner.compiled:
+            return Preparation()
+        p = self.params
+        problem = self.rollout_problem(visited=self._stand_in_visited())
+        starts = torch.zeros(p.particles, len(self.task.continuous_dims))
+        classes = torch.zeros(p.particles, len(self.task.classes), dtype=torch.int64)
+        action_noise = self.n_actions if p.relaxation == "gumbel" and self.task.discrete else None
+        generator = torch.Generator().manual_seed(0)
+        noise = draw_common_noise(
+            starts, classes, model=self.model, horizon=self.horizon, n_actions=action_noise, generator=generator
+        )
+        policy = copy.deepcopy(self.policy)
+        if p.optimizer == "adam":  # one policy with its backward pass
+            populations, grad = [policy.population()], True
+        else:  # CMA-ES scores a population per generation (doubled per restart) and single means, no gradients
+            popsize = p.cmaes_popsize or default_popsize(policy.n_parameters)
+            sizes = [1] + [popsize * 2**r for r in range(p.cmaes_restarts + 1)]
+            populations, grad = [policy.unflatten(policy.flat().expand(n, -1)) for n in sizes], False
+        python_state, numpy_state = random.getstate(), np.random.get_state()
+        try:
+            with torch.random.fork_rng(devices=[]), intra_op_threads(p.workers):
+                return self.runner.prepare(problem, populations, noise, grad=grad)
+        finally:
+            random.setstate(python_state)
+            np.random.set_state(numpy_state)
+
+    def _stand_in_visited(self) -> np.ndarray:
+        """One observation (zeros), for a visited-state store of the run's fixed shape before any data exists."""
+        return np.zeros((1, *self.task.observation_space.shape), dtype=np.float32)
 
     def act(self, obs: np.ndarray, explore: bool) -> int | np.ndarray:
         """A move for ``obs``: random during the first ``random_episodes`` training episodes, then the policy."""
@@ -279,7 +315,8 @@ class PilcoAgent:
             "policy_kept_incumbent": float(best == len(runs)),
             "policy_best_run": float(best if best < len(runs) else -1),
             "compiled": float(self.runner.compiled),
-            # the first step of a search that built a graph holds the compile (or the cache load), forward + backward
+            # a graph compiled inside this episode (0 once prepare() compiled the run's shapes): the first step of
+            # the search holds it (or the cache load), forward + backward
             "compile_s": runs[0][1].first_step_s if self.runner.new_graphs > graphs else 0.0,
         }
 
@@ -320,8 +357,9 @@ class PilcoAgent:
         scores = result.objective.tolist()
         return max(range(len(scores)), key=lambda i: (scores[i], -i))
 
-    def rollout_problem(self) -> RolloutProblem:
-        """The frozen model, task functions and policy input map of this episode's policy search."""
+    def rollout_problem(self, visited: np.ndarray | None = None) -> RolloutProblem:
+        """The frozen model, task functions and policy input map of this episode's policy search; ``visited``: the
+        novelty prior's visited observations (default: the data set's)."""
         model, scaler = self.model, self.scaler
         n_class_inputs = sum(self.task.classes) if self.params.categorical_inputs else 0
         policy = self.policy
@@ -342,7 +380,7 @@ class PilcoAgent:
             model=frozen,
             reward=self.task.model.reward,
             termination=self.task.model.termination,
-            prior=self._novelty_prior(),
+            prior=self._novelty_prior(visited),
             feasible=self.task.model.feasible if self.params.known_feasible else None,
             head=policy.head,
             policy_centre=centre,
@@ -398,10 +436,15 @@ class PilcoAgent:
                 input_gain=self.params.policy_input_gain,
             )
 
-    def _novelty_prior(self) -> NoveltyPrior | None:
+    def _novelty_prior(self, visited: np.ndarray | None = None) -> NoveltyPrior | None:
+        """The prior over the visited observations (N, D), each counting 1 (default: every state of the data set,
+        weighted by its age)."""
         if self.params.novelty_lengthscale <= 0 or not self.task.classes:
             return None
-        visited = np.concatenate([np.concatenate([ep["obs"][:1], ep["next_obs"]]) for ep in self.episodes])
+        weights = None
+        if visited is None:
+            visited = np.concatenate([np.concatenate([ep["obs"][:1], ep["next_obs"]]) for ep in self.episodes])
+            weights = self._class_weights()
         visited_cont, visited_classes = self.task.split(visited)
         scaled = self.scaler(torch.as_tensor(visited_cont))
         kernel = self.params.class_estimate == "kernel"
@@ -414,7 +457,7 @@ class PilcoAgent:
             class_prior=self._class_prior(),
             visited_classes=torch.as_tensor(visited_classes, dtype=torch.int64) if kernel else None,
             class_sizes=list(self.task.classes) if kernel else None,
-            class_weights=self._class_weights() if kernel else None,
+            class_weights=weights if kernel else None,
         )
 
     def _class_weights(self) -> torch.Tensor:

@@ -1,12 +1,16 @@
 """Running the rollout eagerly or through ``torch.compile`` (``algo.compile: auto | true | false``).
 
-What is compiled is :func:`~sim2real.agents.pilco.rollout.rollout_segment`: up to 12 consecutive rollout steps
-(a divisor of the horizon), forward and backward, for the whole population at once. The numerics are branch-free,
-the visited-state store has a fixed size and the noise is drawn outside, so one graph per gradient mode serves a
-whole run. Inductor writes its kernels to ``algo.compile_cache`` (under ``outputs/``), so only the first run on a
-machine pays the cold compile (measured: about 50-80 s wall on a shared 2-core machine); later runs load it in a
-few seconds. The same run twice gives the same rows, compiled or not (compiled and eager runs agree to float
-rounding, not bit for bit).
+What is compiled is :func:`~sim2real.agents.pilco.rollout.rollout_segment`: ``segment_length(horizon)``
+consecutive rollout steps (the largest divisor of the horizon up to :data:`~sim2real.agents.pilco.rollout.
+MAX_SEGMENT_STEPS`), forward and backward, for the whole population at once. The numerics are branch-free, the
+visited-state store has a fixed size and the noise is drawn outside, so the graphs compiled for a run's shapes serve
+the whole run: :meth:`RolloutRunner.prepare` compiles them during the run's set-up (the runner calls the agent's
+``prepare``), before the first episode, and says so on the console and in ``train.log``.
+
+Inductor keeps what it compiled in a cache dir, ``algo.compile_cache`` (default: the per-user cache dir,
+:func:`default_compile_cache`), so only the first run of a given shape on a machine pays a cold compile; later runs
+load it in seconds. The same run twice gives the same rows, compiled or not (compiled and eager runs agree to float
+rounding, not bit for bit). Measured costs: the docs' Deep PILCO results page.
 """
 
 from __future__ import annotations
@@ -14,10 +18,13 @@ from __future__ import annotations
 import logging
 import os
 import shutil
+import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import torch
 
+from sim2real.agents.base import CompileCache, Preparation
 from sim2real.agents.pilco.rollout import (
     CommonNoise,
     RolloutProblem,
@@ -26,14 +33,20 @@ from sim2real.agents.pilco.rollout import (
     rollout_segment,
     segment_length,
 )
+from sim2real.core.clocks import process_cpu_s
 
 log = logging.getLogger(__name__)
 
 #: ``auto`` compiles when one learning episode evaluates at least this many candidate rollout steps (Adam: policy
-#: steps x horizon; CMA-ES: generations x horizon x population). Measured on the arena: Adam's 600 per episode save
-#: ~0.7 s per episode by compiling, CMA-ES's 8,700 (30 x 10 x 29) ~0.95 s (2.40 -> 1.47 s), against a warm-cache
-#: compile of ~5 s; the smoke-test settings (50-240 per episode) stay eager
+#: steps x horizon; CMA-ES: generations x horizon x population): the arena's Adam (600 per episode) and CMA-ES
+#: (8,700) compile, the smoke-test settings (50-240 per episode) stay eager
 AUTO_MIN_STEPS_PER_EPISODE = 500
+
+#: what a cold compile of the arena's default rollout costs on one core, CPU s (the announcement quotes it)
+COLD_COMPILE_CPU_S = 30
+#: torch.compile's backend: ``inductor`` generates C++ kernels; ``aot_eager`` traces the same graphs (forward and
+#: backward) without generating code, in seconds (what the tests use where the compiler itself is not the point)
+DEFAULT_BACKEND = "inductor"
 
 
 def compiler_available() -> bool:
@@ -50,30 +63,98 @@ def should_compile(mode: str, steps_per_episode: int) -> bool:
     return steps_per_episode >= AUTO_MIN_STEPS_PER_EPISODE and compiler_available()
 
 
+def default_compile_cache() -> Path:
+    """The per-user cache dir (XDG): ``$XDG_CACHE_HOME/sim2real/torch_compile``, else
+    ``~/.cache/sim2real/torch_compile``."""
+    base = os.environ.get("XDG_CACHE_HOME", "").strip()
+    root = Path(base).expanduser() if base and Path(base).expanduser().is_absolute() else Path.home() / ".cache"
+    return root / "sim2real" / "torch_compile"
+
+
+def use_compile_cache(path: Path) -> Path:
+    """Make ``path`` (created if missing) the cache dir of every torch.compile cache in this process: inductor's
+    kernels and FX graphs, AOT autograd's and dynamo's, whatever torch set before (importing ``torch._dynamo``,
+    which building an optimiser does, sets ``TORCHINDUCTOR_CACHE_DIR`` to a dir in the system temp dir, and inductor
+    memoises paths below it). Returns the absolute path."""
+    resolved = path.expanduser().resolve()
+    resolved.mkdir(parents=True, exist_ok=True)
+    if os.environ.get("TORCHINDUCTOR_CACHE_DIR") != str(resolved):
+        os.environ["TORCHINDUCTOR_CACHE_DIR"] = str(resolved)
+        from torch._inductor.utils import clear_caches
+
+        clear_caches()  # the memoised paths under the old dir
+    return resolved
+
+
+def _cache_counts() -> tuple[int, int]:
+    """(cache misses, cache hits) of inductor's FX graph cache and AOT autograd's cache so far in this process."""
+    from torch._dynamo.utils import counters
+
+    inductor, aot = counters["inductor"], counters["aot_autograd"]
+    misses = inductor["fxgraph_cache_miss"] + aot["autograd_cache_miss"]
+    return misses, inductor["fxgraph_cache_hit"] + aot["autograd_cache_hit"]
+
+
+def compiled_graphs() -> int:
+    """Graphs dynamo has compiled in this process (each new graph or recompile adds one)."""
+    from torch._dynamo.utils import counters
+
+    return counters["stats"]["unique_graphs"]
+
+
 class RolloutRunner:
     """Evaluates :func:`~sim2real.agents.pilco.rollout.expected_return`, compiled or eager.
 
-    ``new_graphs`` counts the gradient modes compiled (or loaded from the cache) so far.
+    ``cache_dir``: inductor's cache (None: :func:`default_compile_cache`). ``backend``: torch.compile's backend
+    (None: :data:`DEFAULT_BACKEND`). ``new_graphs`` counts the graphs dynamo compiled (or loaded from the cache)
+    through this runner so far.
     """
 
-    def __init__(self, *, mode: str, cache_dir: str, steps_per_episode: int, backend: str = "inductor") -> None:
+    def __init__(self, *, mode: str, cache_dir: str | None, steps_per_episode: int, backend: str | None = None) -> None:
         self.mode = mode
-        self.cache_dir = cache_dir
-        self.backend = backend  # "aot_eager" traces the same graphs without generating code (tests)
+        self.cache_path = Path(cache_dir).expanduser() if cache_dir else default_compile_cache()
+        self.backend = backend or DEFAULT_BACKEND
         self.enabled = should_compile(mode, steps_per_episode)
         self.new_graphs = 0
         self._segment = None
-        self._ready: set[bool] = set()  # gradient modes whose graph exists
 
     @property
     def compiled(self) -> bool:
         return self.enabled
 
+    def prepare(self, problem: RolloutProblem, populations: Sequence[list[torch.Tensor]], noise: CommonNoise,
+                *, grad: bool) -> Preparation:  # fmt: skip
+        """Compile the graphs for ``problem``'s shapes now: one evaluation of each population (with its backward
+        pass when ``grad``), announced on the log. Nothing when compiling is off (or fails under ``auto``)."""
+        if not self.enabled:
+            return Preparation()
+        cache = use_compile_cache(self.cache_path)
+        if not any(cache.iterdir()):
+            what = f"first run on this machine, about {COLD_COMPILE_CPU_S} s of CPU"
+        else:
+            what = f"seconds if this run's shapes are in the cache, else about {COLD_COMPILE_CPU_S} s of CPU"
+        log.info("compiling the Deep PILCO rollout: %s; cached in %s", what, cache)
+        misses, hits = _cache_counts()
+        wall, cpu = time.perf_counter(), process_cpu_s()
+        for params in populations:
+            with torch.set_grad_enabled(grad):
+                result = self.evaluate(problem, params, noise)
+                if grad and self.enabled:
+                    result.objective.sum().backward()
+        wall, cpu = time.perf_counter() - wall, process_cpu_s() - cpu
+        if not self.enabled:  # auto fell back to eager (evaluate logged why)
+            return Preparation()
+        new_misses, new_hits = _cache_counts()
+        state: CompileCache = "cold" if new_misses > misses or new_hits == hits else "warm"
+        how = "compiled anew and cached" if state == "cold" else "loaded from the cache"
+        log.info("compiled the Deep PILCO rollout in %.1f s (%.1f s of CPU; %s in %s)", wall, cpu, how, cache)
+        return Preparation(compile_s=wall, compile_cpu_s=cpu, compile_cache=state)
+
     def evaluate(self, problem: RolloutProblem, params: list[torch.Tensor], noise: CommonNoise) -> RolloutResult:
         """J of the population ``params`` on ``noise`` (compiled when enabled)."""
         if not self.enabled:
             return expected_return(problem, params, noise)
-        grad = torch.is_grad_enabled()
+        graphs = compiled_graphs()
         try:
             result = expected_return(
                 problem,
@@ -88,9 +169,7 @@ class RolloutRunner:
             log.warning("torch.compile failed (%r); algo.compile = auto continues eagerly", err)
             self.enabled = False
             return expected_return(problem, params, noise)
-        if grad not in self._ready:
-            self._ready.add(grad)
-            self.new_graphs += 1
+        self.new_graphs += compiled_graphs() - graphs
         return result
 
     def evaluator(self, problem: RolloutProblem):
@@ -99,10 +178,7 @@ class RolloutRunner:
 
     def _compiled(self):
         if self._segment is None:
-            if "TORCHINDUCTOR_CACHE_DIR" not in os.environ:  # inductor reads it when it first compiles
-                path = Path(self.cache_dir).expanduser().resolve()
-                path.mkdir(parents=True, exist_ok=True)
-                os.environ["TORCHINDUCTOR_CACHE_DIR"] = str(path)
+            use_compile_cache(self.cache_path)
             # a C++ wrapper around the kernels: the Python one cost ~1 us per op (measured: 5.1 -> 4.2 ms per step)
             options = {"cpp_wrapper": True} if self.backend == "inductor" else None
             self._segment = torch.compile(

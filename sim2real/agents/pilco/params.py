@@ -145,7 +145,9 @@ class PilcoParams:
     workers: int = 1
     #: torch.compile the rollout: true, false, or auto (only where its measured speed-up repays the compile)
     compile: str = "auto"
-    compile_cache: str = "outputs/torch_compile_cache"  #: persistent inductor cache (relative to the cwd)
+    #: where torch.compile keeps what it compiled, for later runs; null = the per-user cache dir,
+    #: ``$XDG_CACHE_HOME/sim2real/torch_compile`` (else ``~/.cache/sim2real/torch_compile``)
+    compile_cache: str | None = None
 
     # --- particle evaluation ---
     particles: int = 20  #: K
@@ -217,5 +219,8 @@ class PilcoParams:
             within(f"algo.{key}", getattr(self, key), 0.0, 1.0)
         within("algo.discount", self.discount, 0.0, 1.0, open_low=True)
         one_of("algo.compile", self.compile, COMPILE_MODES)
-        require(bool(str(self.compile_cache).strip()), "algo.compile_cache must be a directory path")
+        require(
+            self.compile_cache is None or bool(str(self.compile_cache).strip()),
+            "algo.compile_cache must be a directory path (or null: the per-user cache dir)",
+        )
         require(self.init_from is not None or not self.init_model, "algo.init_model = true needs algo.init_from")

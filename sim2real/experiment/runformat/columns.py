@@ -49,6 +49,20 @@ STEP_COLUMNS: tuple[str, ...] = (
     "exec_s",  # s, execution time of this iteration
 )
 
+#: setup.csv: one row per process that worked on the run, appended just before that process's first episode
+#: (never cut back on resume). Set-up is everything before the first episode: world, backend connection, agent,
+#: warm start, checkpoint restore, compile. CPU seconds: this process (all threads) and the compilers it ran.
+SETUP_COLUMNS: tuple[str, ...] = (
+    "session",  # 0 for the fresh start, +1 per resume
+    "started_at",  # UTC, ISO-8601: when this process's set-up began
+    "resumed_at",  # finished episodes (train + test) on disk when it started (0 for a fresh start)
+    "setup_s",  # s wall, from the start of set-up to the start of the first episode
+    "setup_cpu_s",  # CPU s over the same span
+    "compile_s",  # s wall of set-up spent compiling (0 when nothing is compiled)
+    "compile_cpu_s",  # CPU s of the same
+    "compile_cache",  # cold (compiled anew) | warm (loaded from the compile cache) | none (nothing compiled)
+)
+
 
 def episode_row(
     *,

@@ -8,6 +8,8 @@ from pathlib import Path
 EPISODES_CSV = "episodes.csv"  #: one row per finished episode
 STEPS_CSV = "steps.csv"  #: one row per iteration
 DIAGNOSTICS_JSONL = "diagnostics.jsonl"  #: what the agent reported after each training episode
+#: one row per process that worked on the run (the fresh start, then each resume): its set-up and compile time
+SETUP_CSV = "setup.csv"
 CHECKPOINT = "checkpoint.pt"  #: everything needed to continue, rewritten after every episode
 CHECKPOINT_TMP = ".checkpoint.pt.tmp"  #: the checkpoint being written (hidden: not matched by checkpoint* globs)
 FIELD_RECORD = "field.json"  #: simulated backends: the reality gap, the drawn field and its optima
@@ -26,7 +28,7 @@ RECORD_FILES = (EPISODES_CSV, CHECKPOINT)
 #: what a fresh run writes before its first episode finishes (removed again if it stops there)
 SETUP_FILES = (
     CONFIG_YAML, HYDRA_YAML, OVERRIDES_YAML, TRAIN_LOG, *APPENDED_LOGS, CHECKPOINT_TMP, LOCK, FIELD_RECORD,
-    TRANSFER_RECORD,
+    TRANSFER_RECORD, SETUP_CSV,
 )  # fmt: skip
 
 
@@ -50,6 +52,10 @@ class RunDir:
     @property
     def diagnostics_jsonl(self) -> Path:
         return self.path / DIAGNOSTICS_JSONL
+
+    @property
+    def setup_csv(self) -> Path:
+        return self.path / SETUP_CSV
 
     @property
     def checkpoint(self) -> Path:

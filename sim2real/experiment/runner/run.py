@@ -2,9 +2,12 @@
 
 Files in the run dir: ``episodes.csv`` (one row per episode, flushed as it ends), ``steps.csv`` (one row per
 iteration), ``diagnostics.jsonl`` (what the agent's ``end_episode`` reported, one JSON object per training
-episode), ``checkpoint.pt`` (after every episode). :func:`run_training` continues from the checkpoint when
-asked to resume; an interruption (Ctrl-C, :class:`~sim2real.robots.base.RobotUnavailable`) keeps every finished
-episode, drops the partial one and raises :class:`RunStopped`.
+episode), ``checkpoint.pt`` (after every episode), ``setup.csv`` (one row per process that worked on the run: its
+set-up and compile time, :mod:`sim2real.experiment.runner.setup`). Before the first episode of each process the
+agent's :meth:`~sim2real.agents.base.Preparable.prepare` runs (compiling), so no episode's ``compute_s`` holds
+it. :func:`run_training` continues from the checkpoint when asked to resume; an interruption (Ctrl-C,
+:class:`~sim2real.robots.base.RobotUnavailable`) keeps every finished episode, drops the partial one and raises
+:class:`RunStopped`.
 
 One process per run dir: :func:`run_training` holds the run dir's lock (:mod:`sim2real.experiment.runner.rundir`)
 for its whole life, and a fresh start refuses a run dir that already holds a run. Resuming checks everything before it
@@ -23,7 +26,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from sim2real.agents.base import Agent
+from sim2real.agents.base import Agent, prepare_agent
 from sim2real.experiment.runformat.checkpoint import CheckpointError, RunPosition, load_checkpoint, save_checkpoint
 from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS, episode_row
 from sim2real.experiment.runformat.layout import APPENDED_LOGS, DIAGNOSTICS_JSONL, RunDir
@@ -32,6 +35,7 @@ from sim2real.experiment.runner.episode import run_episode
 from sim2real.experiment.runner.progress import Progress
 from sim2real.experiment.runner.rundir import hold_run_dir, recorded_run
 from sim2real.experiment.runner.seeding import capture_rng, restore_rng
+from sim2real.experiment.runner.setup import SetupClock, append_setup_row, next_session, setup_row
 from sim2real.robots.base import RobotUnavailable
 
 log = logging.getLogger("sim2real.train")
@@ -243,8 +247,12 @@ def _episodes_done(spec: RunSpec, position: RunPosition) -> int:
     return position.episode + (spec.train_episodes if position.phase == "test" else 0)
 
 
-def run_training(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool = False) -> RunPosition:
+def run_training(
+    spec: RunSpec, env: gym.Env, agent: Agent, resume: bool = False, *, setup: SetupClock | None = None
+) -> RunPosition:
     """Run (or continue) the whole run; returns the final position (phase ``done``).
+
+    ``setup``: when this process's set-up began (the caller starts it before building env and agent); None: now.
 
     Raises:
         RunDirInUse: another process holds the run dir (nothing was touched).
@@ -252,11 +260,25 @@ def run_training(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool = False
         CannotResume: ``resume`` cannot continue exactly (nothing was changed).
         RunStopped: on Ctrl-C (exit code 130) or when the robot becomes unavailable (exit code 3).
     """
+    clock = setup or SetupClock.start()
     with hold_run_dir(spec.run_dir):
-        return _run_locked(spec, env, agent, resume)
+        return _run_locked(spec, env, agent, resume, clock)
 
 
-def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> RunPosition:
+def _finish_setup(spec: RunSpec, agent: Agent, *, resume: bool, clock: SetupClock, position: RunPosition) -> None:
+    """The agent's set-up work (compiling), then this process's row in setup.csv, just before its first episode."""
+    preparation = prepare_agent(agent)
+    path = RunDir(spec.run_dir).setup_csv
+    row = setup_row(
+        clock=clock,
+        session=next_session(path, resume=resume),
+        resumed_at=_episodes_done(spec, position),
+        preparation=preparation,
+    )
+    append_setup_row(path, row)
+
+
+def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool, clock: SetupClock) -> RunPosition:
     position, files = _start(spec, env, agent, resume)
     if resume:
         log.info("continuing the run in %s at %s episode %d", spec.run_dir, position.phase, position.episode)
@@ -264,6 +286,8 @@ def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> RunP
     total = spec.train_episodes + spec.eval_episodes
     progress = Progress(total, _episodes_done(spec, position), spec.progress, spec.log_every)
     try:
+        if position.phase != "done":
+            _finish_setup(spec, agent, resume=resume, clock=clock, position=position)
         while position.phase != "done":
             phase, episode = position.phase, position.episode
             first = (phase, episode) == ("train" if spec.train_episodes else "test", 0)

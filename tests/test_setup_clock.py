@@ -1,0 +1,105 @@
+"""Clean clocks: set-up and compiling are recorded in setup.csv, never in an episode's compute_s; the compile
+cache is where algo.compile_cache says, whatever torch did first."""
+
+import os
+import statistics
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import torch
+
+from sim2real.agents.pilco import compiled
+from sim2real.experiment.runformat.columns import SETUP_COLUMNS
+
+#: a short Deep PILCO run with compiling forced on: small networks, so that the whole run takes seconds
+TINY = [
+    "train.episodes=7",
+    "eval.episodes=1",
+    "algo.compile=true",
+    "algo.hidden=[32,32]",
+    "algo.class_hidden=[16]",
+    "algo.policy_hidden=[16]",
+    "algo.particles=8",
+    "algo.model_iterations=30",
+    "algo.policy_iterations=20",
+    "output.progress=false",
+]
+
+
+def _check_clean_clocks(run_dir: Path, cache: str) -> pd.Series:
+    """The set-up row holds the compile; the first learning episode costs what the others cost. Returns the row."""
+    setup = pd.read_csv(run_dir / "setup.csv")
+    assert list(setup.columns) == list(SETUP_COLUMNS) and len(setup) == 1
+    row = setup.iloc[0]
+    assert row["session"] == 0 and row["resumed_at"] == 0 and row["compile_cache"] == cache
+    assert 0.0 < row["compile_s"] <= row["setup_s"] and 0.0 < row["compile_cpu_s"] <= row["setup_cpu_s"]
+    episodes = pd.read_csv(run_dir / "episodes.csv")
+    learning = episodes[episodes.phase == "train"]["compute_s"].tolist()[1:]  # episode 0 acts at random
+    first, others = learning[0], statistics.median(learning[1:])
+    assert first <= 2.0 * others, f"the first learning episode took {first} s against a median of {others} s"
+    diagnostics = pd.read_json(run_dir / "diagnostics.jsonl", lines=True)
+    assert (diagnostics["compile_s"].fillna(0.0) == 0.0).all()  # no graph was compiled inside an episode
+    return row
+
+
+def test_a_forced_compile_is_set_up_time_not_episode_time(train_cli, tmp_path, monkeypatch, capsys):
+    """aot_eager traces the rollout's graphs, forward and backward, as inductor does (seconds, no C++)."""
+    monkeypatch.setattr(compiled, "DEFAULT_BACKEND", "aot_eager")
+    torch._dynamo.reset()
+    run_dir, cache = tmp_path / "run", tmp_path / "cache"
+    assert train_cli([*TINY, f"algo.compile_cache={cache}", f"hydra.run.dir={run_dir}"]) == 0
+    row = _check_clean_clocks(run_dir, "cold")
+    assert row["compile_s"] > 0.5  # tracing the graphs takes a while, which the first episode would have paid
+    console, log = capsys.readouterr().out, (run_dir / "train.log").read_text()
+    first_run = f"compiling the Deep PILCO rollout: first run on this machine, about {compiled.COLD_COMPILE_CPU_S} s"
+    for shown in (console, log):  # announced before the silence, and what it cost after it
+        assert first_run in shown
+        assert f"cached in {cache.resolve()}" in shown and "compiled the Deep PILCO rollout in" in shown
+    torch._dynamo.reset()
+
+
+@pytest.mark.slow
+def test_a_cold_inductor_compile_is_set_up_time_and_the_next_run_loads_it(train_cli, tmp_path):
+    """Inductor into an empty cache (a cold compile), then the same shapes again (warm: loaded from that cache)."""
+    if not compiled.compiler_available():
+        pytest.skip("torch.compile needs a C++ compiler")
+    torch._dynamo.reset()
+    cache = tmp_path / "cache"
+    assert train_cli([*TINY, f"algo.compile_cache={cache}", f"hydra.run.dir={tmp_path / 'cold'}"]) == 0
+    cold = _check_clean_clocks(tmp_path / "cold", "cold")
+    assert any(cache.rglob("*.py"))  # the kernels went to algo.compile_cache
+    torch._dynamo.reset()  # a new process would start without dynamo's in-memory graphs
+    assert train_cli([*TINY, f"algo.compile_cache={cache}", f"hydra.run.dir={tmp_path / 'warm'}"]) == 0
+    warm = _check_clean_clocks(tmp_path / "warm", "warm")
+    assert warm["compile_cpu_s"] < cold["compile_cpu_s"]
+    torch._dynamo.reset()
+
+
+def test_the_compile_cache_is_pinned_whatever_torch_set_first(tmp_path, monkeypatch):
+    from torch._inductor.codecache import CacheBase
+    from torch._inductor.runtime.cache_dir_utils import cache_dir
+
+    monkeypatch.setenv("TORCHINDUCTOR_CACHE_DIR", os.environ.get("TORCHINDUCTOR_CACHE_DIR", str(tmp_path / "x")))
+    torch.optim.Adam([torch.zeros(1, requires_grad=True)], fused=True)  # imports torch._dynamo: sets the env var
+    CacheBase.get_local_cache_path()  # memoised under whatever dir was set before
+    pinned = compiled.use_compile_cache(tmp_path / "pinned")
+    assert pinned == (tmp_path / "pinned").resolve() and pinned.is_dir()
+    assert cache_dir() == str(pinned)
+    assert CacheBase.get_local_cache_path().is_relative_to(pinned)
+
+
+def test_the_default_compile_cache_is_the_per_user_cache_dir(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert compiled.default_compile_cache() == tmp_path / "xdg" / "sim2real" / "torch_compile"
+    for unset in ("", "relative/dir"):  # XDG: an empty or relative XDG_CACHE_HOME is ignored
+        monkeypatch.setenv("XDG_CACHE_HOME", unset)
+        monkeypatch.setenv("HOME", str(tmp_path / "home"))
+        assert compiled.default_compile_cache() == tmp_path / "home" / ".cache" / "sim2real" / "torch_compile"
+    runner = compiled.RolloutRunner(mode="false", cache_dir=None, steps_per_episode=0)
+    assert runner.cache_path == compiled.default_compile_cache()
+
+
+def test_tests_never_write_the_real_user_cache():
+    assert Path(os.environ["XDG_CACHE_HOME"]).is_relative_to(tempfile.gettempdir())  # tests/conftest.py sets it
