@@ -30,8 +30,9 @@ Per task and seed:
   ``train_solved`` (which training episodes were solved themselves, as the PILCO papers count trials) and
   ``runner_test_solved`` (how many runner tests were).
 - ``cpu_s`` / ``compute_s``: CPU and wall seconds of the agent's calls (acting, the model fit, the policy search)
-  per learning episode; the summary gives their medians (the first learning episode holds a compile, if any:
-  ``compile_s``, reported apart).
+  per learning episode, the runner's ``compute_s``; the summary gives their medians. A compile happens in the
+  set-up before the first episode, as in the runner (``compile_s``, ``compile_cpu_s``, ``compile_cache``), never
+  inside an episode's clocks.
 
 The last stdout line is one JSON object: per task its seeds' figures (lists in seed order) and the summary.
 """
@@ -143,6 +144,7 @@ def fixed_tests(env, agent, starts: int, solved) -> tuple[float, float | None]:
 
 def run_task(job: dict[str, Any]) -> dict[str, Any]:
     """One seed of one task, as sim2real-train runs it (module docstring); returns its record."""
+    from sim2real.agents.base import prepare_agent
     from sim2real.agents.random_agent import RandomAgent
     from sim2real.envs.gym_task import make_task_env
     from sim2real.experiment.factory import build_run, validate
@@ -160,6 +162,7 @@ def run_task(job: dict[str, Any]) -> dict[str, Any]:
     solved = load_function(job["solved"])
     with tempfile.TemporaryDirectory() as tmp:  # build_run writes nothing for a Gymnasium task; kept apart anyway
         spec, env, agent = build_run(cfg, Path(tmp))
+    preparation = prepare_agent(agent)  # the runner's set-up (compiling), before the first episode
     task_params = validate(cfg).task
     test_env = make_task_env(task_params)  # the fixed starts: a separate env, never the training env
     random_return, _ = fixed_tests(test_env, RandomAgent(test_env.action_space, job["seed"]), job["fixed_starts"], None)
@@ -173,7 +176,9 @@ def run_task(job: dict[str, Any]) -> dict[str, Any]:
         "fixed_test_solved": [],
         "compute_s": [],
         "cpu_s": [],
-        "compile_s": 0.0,
+        "compile_s": preparation.compile_s,
+        "compile_cpu_s": round(preparation.compile_cpu_s, 2),
+        "compile_cache": preparation.compile_cache,
         "random_return": round(random_return, 1),
     }
     first_learning = None
@@ -224,8 +229,8 @@ def summarise(results: list[dict[str, Any]], jobs: list[dict[str, Any]]) -> dict
     for task in dict.fromkeys(job["task"] for job in jobs):
         spec = next(job for job in jobs if job["task"] == task)
         runs = [r for r in results if r["task"] == task and "error" not in r]
-        compute = [c for r in runs for c in r["compute_s"][1:]]  # the first learning episode holds the compile
-        cpu = [c for r in runs for c in r["cpu_s"][1:]]
+        compute = [c for r in runs for c in r["compute_s"]]
+        cpu = [c for r in runs for c in r["cpu_s"]]
         threshold = spec["threshold"]
         entry: dict[str, Any] = {
             "env": runs[0]["env"] if runs else None,
