@@ -17,4 +17,6 @@ logit_bound: null
 particles: 30
 horizon: 60                   # 3 s of 0.05 s steps: long enough to swing up, well under the 200-step episode
 moment_matching: false        # particles spread over every start angle: no single Gaussian fits them
+start_visited: 0.5            # half the start particles from visited states: the 60-step plan also covers where an
+                              # episode goes after 3 s (without it, runner tests from 1 of 3 seeds spun at -800)
 novelty_lengthscale: 0.0      # a dense reward on continuous states needs no novelty prior

@@ -1,0 +1,20 @@
+# Deep PILCO for a swing-up from a narrow start (the cart-pole swing-up, PILCO's benchmark): a box action, a
+# saturating reward far from the start, the whole episode as the horizon. The rest are algo=pilco's values.
+defaults:
+  - pilco
+  - _self_
+
+name: pilco
+train_episodes: 15
+random_episodes: 1
+dropout: 0.05
+model_iterations: 500
+policy_iterations: 200
+policy_reset: false           # warm-start the policy: a smooth controller improves episode by episode
+policy_restarts: 1            # and search one fresh policy beside it
+policy_input_gain: 1.0        # the task's state_scale already maps the state to about [-1, 1]
+logit_bound: null
+particles: 30
+horizon: null                 # the whole episode (40 steps, 4 s): the reward comes only at the end of a swing-up
+moment_matching: true         # one narrow start: PILCO's Gaussian per step
+novelty_lengthscale: 0.0
