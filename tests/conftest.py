@@ -9,6 +9,8 @@ import tempfile
 import pytest
 
 os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # before anything imports numba (tianshou)
+# the simulator's compiled kernels cache their machine code in a temporary dir, not beside the package's sources
+os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(tempfile.gettempdir(), "sim2real-numba"))
 
 # hypothesis keeps its example database and caches in ./.hypothesis by default: tests write only to temporary dirs
 os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", os.path.join(tempfile.gettempdir(), "sim2real-hypothesis"))

@@ -12,6 +12,7 @@ import numpy as np
 
 from sim2real.core.types import Scan
 from sim2real.robots.gap import Field
+from sim2real.sensing.lidar import perturb_ranges
 
 
 def field_scan(scan: Scan, field: Field, rng: np.random.Generator) -> Scan:
@@ -25,17 +26,22 @@ def field_scan(scan: Scan, field: Field, rng: np.random.Generator) -> Scan:
     p = field.params
     if not (field.range_bias_m or p.range_noise or p.dropout or p.clutter_rate):
         return scan
-    ranges = scan.ranges.copy()
-    n = ranges.shape[0]
+    ranges = scan.ranges
+    n = int(ranges.shape[0])
     if p.clutter_rate:
         ranges = add_clutter(ranges, scan.range_min, p.clutter_rate, p.clutter_beams, rng)
-    if p.range_noise:
-        ranges = ranges * (1.0 + p.range_noise * rng.standard_normal(n))
-    if p.dropout:
-        ranges[rng.random(n) < p.dropout] = np.nan
-    ranges = ranges + field.range_bias_m
-    with np.errstate(invalid="ignore"):
-        ranges[~np.isfinite(ranges) | (ranges < scan.range_min) | (ranges > scan.range_max)] = np.nan
+    z = rng.standard_normal(n) if p.range_noise else None
+    u = rng.random(n) if p.dropout else None
+    ranges = perturb_ranges(
+        ranges,
+        z=z,
+        u=u,
+        noise=p.range_noise,
+        dropout=p.dropout,
+        bias=field.range_bias_m,
+        range_min=scan.range_min,
+        range_max=scan.range_max,
+    )
     return dataclasses.replace(scan, ranges=ranges)
 
 

@@ -8,19 +8,22 @@ half its chord, but a group that runs around the robot (the room seen without a 
 chord and would otherwise be taken for a small enemy. Circles whose
 centre lies outside the field, inside a known obstacle or wall grown by a margin, or that are too large, are
 known structure. What remains are enemies. The function takes a plain scan and pose, never simulator internals,
-so real scans go through the same code.
+so real scans go through the same code. The work is one compiled kernel (:mod:`sim2real.sensing.kernels`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
 from sim2real.core.checks import at_least, non_negative
 from sim2real.core.types import Pose2D, Scan
-from sim2real.sensing.lidar import LidarSpec
+from sim2real.sensing.kernels import compiled
+from sim2real.sensing.lidar import LidarSpec, beam_angles
 from sim2real.world.arena import Arena
+from sim2real.world.geometry import Rect
 
 
 @dataclass
@@ -71,79 +74,25 @@ class Detection:
         return int(self.positions.shape[0])
 
 
-def scan_to_map(scan: Scan, pose: Pose2D, lidar: LidarSpec) -> tuple[np.ndarray, np.ndarray]:
-    """Valid scan points in the map frame (k, 2) and their ranges (k,), in beam order."""
-    valid = scan.valid()
-    laser = lidar.laser_pose(pose)
-    angles = scan.angles()[valid] + laser.yaw
-    ranges = scan.ranges[valid]
-    points = np.stack([laser.x + ranges * np.cos(angles), laser.y + ranges * np.sin(angles)], axis=1)
-    return points, ranges
+@lru_cache(maxsize=64)
+def _inner_field(bounds: Rect, margin: float) -> Rect:
+    """``bounds`` shrunk by ``margin`` metres (the field less the wall margin), computed once per arena."""
+    return bounds.inflated(-margin) if margin > 0 else bounds
 
 
-def _group_ends(points: np.ndarray, ranges: np.ndarray, increment: float, params: DetectionParams, wraps: bool):
-    """Split points (beam order) where neighbours are far apart.
-
-    Returns the points rotated so that no group crosses the scan's seam, and the index of each group's last point.
-    """
-    following = np.concatenate([points[1:], points[:1]])
-    gaps = np.hypot(following[:, 0] - points[:, 0], following[:, 1] - points[:, 1])
-    spacing = np.minimum(ranges, np.concatenate([ranges[1:], ranges[:1]])) * abs(increment)
-    breaks = gaps > params.gap_base + params.gap_factor * spacing
-    if not wraps:
-        breaks[-1] = True
-    if not breaks.any():  # one closed ring of points (a robot boxed in): one group
-        breaks[-1] = True
-    shift = (int(np.flatnonzero(breaks)[-1]) + 1) % points.shape[0]
-    if shift:
-        points = np.concatenate([points[shift:], points[:shift]])
-        breaks = np.concatenate([breaks[shift:], breaks[:shift]])
-    return points, np.flatnonzero(breaks)
-
-
-def fit_circles(
-    points: np.ndarray, ranges: np.ndarray, sensor: tuple[float, float], scan: Scan, params: DetectionParams
-) -> tuple[np.ndarray, np.ndarray]:
-    """Group points by neighbour gap and turn each group into a circle; returns centres (k, 2) and radii (k,)."""
-    if points.shape[0] < params.min_points:
-        return np.empty((0, 2)), np.empty(0)
+def detection_settings(scan: Scan, laser: Pose2D, arena: Arena, params: DetectionParams) -> np.ndarray:
+    """The detect kernel's settings (:data:`sim2real.sensing.kernels.DETECT_SETTINGS`) for one scan."""
+    field = _inner_field(arena.bounds, params.wall_margin)
     wraps = abs(scan.angle_increment * scan.ranges.shape[0] - 2 * np.pi) < 1e-6
-    points, ends = _group_ends(points, ranges, scan.angle_increment, params, wraps)
-    starts = np.concatenate([[0], ends[:-1] + 1])
-    sizes = ends - starts + 1
-    first, last = points[starts], points[ends]
-    centroids = np.add.reduceat(points, starts, axis=0) / sizes[:, None]
-    chord = last - first
-    # The chord's normal on the side away from the sensor.
-    normal = np.stack([-chord[:, 1], chord[:, 0]], axis=1)
-    normal /= np.maximum(np.hypot(normal[:, 0], normal[:, 1]), 1e-9)[:, None]
-    normal *= np.where(np.sum(normal * (centroids - np.asarray(sensor)), axis=1) < 0, -1.0, 1.0)[:, None]
-    # Sagitta: how far the group bulges toward the sensor (an L-shaped box corner bulges, a flat face does not).
-    group = np.repeat(np.arange(starts.size), sizes)
-    bulge = -np.sum((points - first[group]) * normal[group], axis=1)
-    sagitta = np.maximum(np.maximum.reduceat(bulge, starts), 0.0)
-    depth = np.maximum(params.half_depth - sagitta, 0.0)
-    middle = 0.5 * (first + last)
-    centres = middle + depth[:, None] * normal
-    reach = np.maximum.reduceat(np.hypot(*(points - middle[group]).T), starts)
-    radii = np.maximum(params.radius_factor * np.hypot(chord[:, 0], chord[:, 1]), reach)
-    keep = sizes >= params.min_points
-    return centres[keep], radii[keep]
-
-
-def _merge_close(centres: np.ndarray, radii: np.ndarray, distance: float) -> tuple[np.ndarray, np.ndarray]:
-    merged_c: list[np.ndarray] = []
-    merged_r: list[float] = []
-    for centre, radius in zip(centres, radii, strict=True):
-        for i, other in enumerate(merged_c):
-            if np.linalg.norm(centre - other) < distance:
-                merged_c[i] = 0.5 * (other + centre)
-                merged_r[i] = max(merged_r[i], float(radius))
-                break
-        else:
-            merged_c.append(centre)
-            merged_r.append(float(radius))
-    return np.array(merged_c).reshape(-1, 2), np.array(merged_r)
+    return np.array(
+        [
+            laser.x, laser.y, scan.range_min, scan.range_max, scan.angle_increment, float(wraps),
+            params.min_points, params.gap_base, params.gap_factor, params.radius_factor, params.half_depth,
+            params.max_radius, field.x_min, field.y_min, field.x_max, field.y_max, params.obstacle_margin,
+            params.merge_distance,
+        ],
+        dtype=float,
+    )  # fmt: skip
 
 
 def detect_enemies(
@@ -159,12 +108,14 @@ def detect_enemies(
         params: detection settings.
     """
     params = params or DetectionParams()
-    points, ranges = scan_to_map(scan, pose, lidar)
+    ranges = np.ascontiguousarray(scan.ranges, dtype=float)
+    n = ranges.shape[0]
     laser = lidar.laser_pose(pose)
-    centres, radii = fit_circles(points, ranges, (laser.x, laser.y), scan, params)
-    if centres.shape[0]:
-        keep = radii <= params.max_radius
-        keep &= arena.in_field(centres[:, 0], centres[:, 1], margin=params.wall_margin)
-        keep &= ~arena.in_obstacle(centres[:, 0], centres[:, 1], margin=params.obstacle_margin)
-        centres, radii = _merge_close(centres[keep], radii[keep], params.merge_distance)
-    return Detection(centres, radii)
+    angles = beam_angles(scan.angle_min, scan.angle_increment, n) + laser.yaw
+    settings = detection_settings(scan, laser, arena, params)
+    work, index_work = np.empty((10, n)), np.empty((5, n), dtype=np.int64)
+    with np.errstate(invalid="ignore"):  # NaN ranges compared
+        count = int(
+            compiled().detect(ranges, np.cos(angles), np.sin(angles), settings, arena.rect_array, work, index_work)
+        )
+    return Detection(work[7:9, :count].T.copy(), work[9, :count].copy())

@@ -1,13 +1,19 @@
-"""Simulated 2-D LiDAR: vectorised ray casting against oriented boxes (the field, obstacles, enemy robots)."""
+"""Simulated 2-D LiDAR: ray casting against oriented boxes (the field, obstacles, enemy robots).
+
+The casting and the noise run in compiled kernels (:mod:`sim2real.sensing.kernels`) on per-scene geometry computed
+once (:attr:`sim2real.world.geometry.Boxes.ray_table`) and per-LiDAR beam angles computed once (:func:`beam_angles`).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from sim2real.core.checks import at_least, non_negative, require, within
 from sim2real.core.types import Pose2D, Scan
+from sim2real.sensing.kernels import compiled
 from sim2real.world.geometry import Boxes
 
 
@@ -67,6 +73,14 @@ class LidarSpec:
         )
 
 
+@lru_cache(maxsize=64)
+def beam_angles(angle_min: float, angle_increment: float, beams: int) -> np.ndarray:
+    """(beams,) beam angles in the laser frame, radians: ``angle_min + angle_increment * i`` (read-only, cached)."""
+    angles = angle_min + angle_increment * np.arange(beams)
+    angles.setflags(write=False)
+    return angles
+
+
 def cast_rays(
     origin: tuple[float, float], angles: np.ndarray, boxes: Boxes, max_range: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -81,22 +95,44 @@ def cast_rays(
     Returns:
         (n,) distances in metres (inf: no hit within max_range) and (n,) index of the box hit (-1: none).
     """
-    cos, sin = np.cos(boxes.yaw), np.sin(boxes.yaw)
-    rel_x, rel_y = origin[0] - boxes.centre[:, 0], origin[1] - boxes.centre[:, 1]
-    local_x, local_y = cos * rel_x + sin * rel_y, cos * rel_y - sin * rel_x  # ray origin in each box's frame
-    ca, sa = np.cos(angles)[:, None], np.sin(angles)[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv_x = 1.0 / (ca * cos + sa * sin)
-        inv_y = 1.0 / (sa * cos - ca * sin)
-        tx1, tx2 = (-boxes.half[:, 0] - local_x) * inv_x, (boxes.half[:, 0] - local_x) * inv_x
-        ty1, ty2 = (-boxes.half[:, 1] - local_y) * inv_y, (boxes.half[:, 1] - local_y) * inv_y
-    near = np.maximum(np.minimum(tx1, tx2), np.minimum(ty1, ty2))
-    far = np.minimum(np.maximum(tx1, tx2), np.maximum(ty1, ty2))
-    t = np.where(near > 0, near, far)  # from inside a box (the field): where the ray leaves it
-    t[(far < near) | (far <= 0) | (t > max_range) | np.isnan(t)] = np.inf
-    index = np.argmin(t, axis=1)
-    distance = t[np.arange(t.shape[0]), index]
-    return distance, np.where(np.isfinite(distance), index, -1)
+    angles = np.asarray(angles, dtype=float)
+    settings = np.array([origin[0], origin[1], max_range, 0.0, 0.0, 0.0, 0.0, 0.0])
+    zeros = _zeros(angles.shape[0])
+    with np.errstate(divide="ignore", invalid="ignore"):  # rays parallel to a box's side divide by zero
+        distance, index = compiled().scan(np.cos(angles), np.sin(angles), boxes.ray_table, settings, zeros, zeros)
+    return distance, index
+
+
+_NO_DRAWS: dict[int, np.ndarray] = {}
+
+
+def _zeros(n: int) -> np.ndarray:
+    """A read-only (n,) array of zeros: the draws of a noise that is off."""
+    zeros = _NO_DRAWS.get(n)
+    if zeros is None:
+        zeros = _NO_DRAWS.setdefault(n, np.zeros(n))
+        zeros.setflags(write=False)
+    return zeros
+
+
+def perturb_ranges(
+    ranges: np.ndarray,
+    *,
+    z: np.ndarray | None,
+    u: np.ndarray | None,
+    noise: float,
+    dropout: float,
+    bias: float,
+    range_min: float,
+    range_max: float,
+) -> np.ndarray:
+    """``ranges x (1 + noise x z)`` (when noise != 0), NaN where ``u < dropout``, plus ``bias``; then NaN where not
+    finite or outside [range_min, range_max]. ranges, bias, range_min, range_max in metres; z, u (n,) draws (None:
+    that noise is off, nothing drawn)."""
+    n = ranges.shape[0]
+    settings = np.array([noise, dropout, bias, range_min, range_max], dtype=float)
+    with np.errstate(invalid="ignore"):  # NaN ranges compared
+        return compiled().perturb(ranges, _zeros(n) if z is None else z, _zeros(n) if u is None else u, settings)
 
 
 def simulate_scan(
@@ -112,14 +148,16 @@ def simulate_scan(
     Returns the scan and, per beam, the index of the box the noise-free beam hit (-1: none).
     """
     laser = spec.laser_pose(robot)
-    local = spec.angle_min + spec.angle_increment * np.arange(spec.beams)
-    distance, index = cast_rays((laser.x, laser.y), local + laser.yaw, scene, spec.range_max)
-    ranges = distance.copy()
-    if rng is not None:
+    angles = beam_angles(spec.angle_min, spec.angle_increment, spec.beams) + laser.yaw
+    z = u = _zeros(spec.beams)
+    noise = dropout = 0.0
+    if rng is not None:  # the draws of the old code, in its order
         if spec.range_noise > 0:
-            ranges = ranges * (1.0 + spec.range_noise * rng.standard_normal(spec.beams))
+            z, noise = rng.standard_normal(spec.beams), spec.range_noise
         if spec.dropout > 0:
-            ranges[rng.random(spec.beams) < spec.dropout] = np.nan
-    ranges[~np.isfinite(ranges) | (ranges < spec.range_min) | (ranges > spec.range_max)] = np.nan
+            u, dropout = rng.random(spec.beams), spec.dropout
+    settings = np.array([laser.x, laser.y, spec.range_max, 1.0, noise, dropout, 0.0, spec.range_min])
+    with np.errstate(divide="ignore", invalid="ignore"):  # rays parallel to a box's side divide by zero
+        ranges, index = compiled().scan(np.cos(angles), np.sin(angles), scene.ray_table, settings, z, u)
     scan = Scan(ranges, spec.angle_min, spec.angle_increment, spec.range_min, spec.range_max, stamp)
     return scan, index

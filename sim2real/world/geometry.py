@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -144,3 +145,12 @@ class Boxes:
 
     def __len__(self) -> int:
         return int(self.centre.shape[0])
+
+    @cached_property
+    def ray_table(self) -> np.ndarray:
+        """The boxes as the ray caster reads them, computed once: (7, k) C-contiguous float64 rows cos(yaw),
+        sin(yaw), centre x, centre y, half length, half width, bounding-circle radius (metres). Read-only."""
+        rows = [np.cos(self.yaw), np.sin(self.yaw), self.centre[:, 0], self.centre[:, 1], *self.half.T]
+        table = np.ascontiguousarray(np.stack([*rows, np.hypot(*self.half.T)]), dtype=float).reshape(7, -1)
+        table.setflags(write=False)
+        return table
