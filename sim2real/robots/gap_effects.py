@@ -6,8 +6,6 @@ without a gap leaves the simulator's own random sequence, and its rows, unchange
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from sim2real.core.types import Scan
@@ -42,15 +40,19 @@ def field_scan(scan: Scan, field: Field, rng: np.random.Generator) -> Scan:
         range_min=scan.range_min,
         range_max=scan.range_max,
     )
-    return dataclasses.replace(scan, ranges=ranges)
+    return Scan(ranges, scan.angle_min, scan.angle_increment, scan.range_min, scan.range_max, scan.stamp)
 
 
 def add_clutter(ranges: np.ndarray, range_min: float, rate: float, beams: int, rng: np.random.Generator) -> np.ndarray:
     """Poisson(``rate``) blobs, each ``beams`` consecutive beams returning from one random distance in front of
-    the nearest true surface among them (at least 0.3 m beyond ``range_min``). Ranges in metres, NaN = none."""
+    the nearest true surface among them (at least 0.3 m beyond ``range_min``). Ranges in metres, NaN = none.
+    Returns a new array, or ``ranges`` itself when no blob was drawn."""
+    blobs = int(rng.poisson(rate))
+    if not blobs:
+        return ranges
     out = ranges.copy()
     n = out.shape[0]
-    for _ in range(int(rng.poisson(rate))):
+    for _ in range(blobs):
         first = int(rng.integers(n))
         index = (first + np.arange(beams)) % n
         behind = np.nanmin(np.where(np.isfinite(out[index]), out[index], 12.0))

@@ -113,9 +113,9 @@ def detect_enemies(
     laser = lidar.laser_pose(pose)
     angles = beam_angles(scan.angle_min, scan.angle_increment, n) + laser.yaw
     settings = detection_settings(scan, laser, arena, params)
-    work, index_work = np.empty((10, n)), np.empty((5, n), dtype=np.int64)
+    work, index_work = np.empty((9, n)), np.empty((5, n), dtype=np.int64)
     with np.errstate(invalid="ignore"):  # NaN ranges compared
         count = int(
             compiled().detect(ranges, np.cos(angles), np.sin(angles), settings, arena.rect_array, work, index_work)
         )
-    return Detection(work[7:9, :count].T.copy(), work[9, :count].copy())
+    return Detection(work[7, : 2 * count].reshape(count, 2), work[8, :count])  # views of this call's own buffer

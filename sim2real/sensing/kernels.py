@@ -42,6 +42,10 @@ DETECT_SETTINGS = (
 
 #: metres: a box is skipped for a beam only when the beam passes its bounding circle by more than this
 _CULL_MARGIN = 1e-6
+#: squared lengths compare as the lengths do only where they differ by more than these relative factors (hypot
+#: is correctly rounded to within an ulp, a sum of squares to within two) and lie far from under- and overflow
+_BELOW, _ABOVE = 1.0 - 1e-9, 1.0 + 1e-9
+_TINY, _HUGE = 1e-290, 1e290
 
 
 def _scan(ca, sa, table, settings, z, u, ranges, index):  # pragma: no cover - compiled; checked against the reference
@@ -127,9 +131,10 @@ def _detect(ranges, cos_a, sin_a, settings, rects, work, index_work, count):  # 
     """The detector (:mod:`sim2real.sensing.detection`) on one scan: group, fit circles, filter, merge.
 
     ranges (n,): the scan (NaN: no return); cos_a, sin_a (n,): of each beam's map-frame angle; settings: see
-    :data:`DETECT_SETTINGS`; rects (p, 4): known obstacles x_min, y_min, x_max, y_max; work (10, n) and index_work
-    (5, n): scratch (a gufunc cannot allocate when ``NUMBA_DISABLE_JIT`` is set). Writes the enemies' centre x, y
-    and radius to the first ``count[0]`` entries of work's rows 7, 8 and 9.
+    :data:`DETECT_SETTINGS`; rects (p, 4): known obstacles x_min, y_min, x_max, y_max; work (9, n) and index_work
+    (5, n): scratch (a gufunc cannot allocate when ``NUMBA_DISABLE_JIT`` is set). Writes the ``count[0]`` enemies'
+    centres to work row 7 (x0, y0, x1, y1, ...: at most n / 2 groups have min_points >= 2 points) and their radii
+    to row 8.
     """
     lx, ly, range_min, range_max = settings[0], settings[1], settings[2], settings[3]
     increment, wraps, min_points = abs(settings[4]), settings[5] != 0, settings[6]
@@ -139,7 +144,7 @@ def _detect(ranges, cos_a, sin_a, settings, rects, work, index_work, count):  # 
     n = ranges.shape[0]
     # valid points in the map frame, beam order
     px, py, pr, qx, qy, stack_x, stack_y = work[0], work[1], work[2], work[3], work[4], work[5], work[6]
-    centre_x, centre_y, radius = work[7], work[8], work[9]
+    centres, radius = work[7], work[8]  # centres: x0, y0, x1, y1, ...
     breaks, ends, stack_lo, stack_n, stack_state = (
         index_work[0],
         index_work[1],
@@ -163,9 +168,17 @@ def _detect(ranges, cos_a, sin_a, settings, rects, work, index_work, count):  # 
     for i in range(m):
         breaks[i] = 0
         j = i + 1 if i + 1 < m else 0
-        gap = math.hypot(px[j] - px[i], py[j] - py[i])
+        dx, dy = px[j] - px[i], py[j] - py[i]
         spacing = (pr[i] if pr[i] < pr[j] else pr[j]) * increment
-        if gap > gap_base + gap_factor * spacing:
+        threshold = gap_base + gap_factor * spacing
+        # hypot(dx, dy) > threshold, decided on the squares where they are clearly apart (hypot is within an ulp
+        # of the exact length), by hypot itself where they are within 1e-9 of each other
+        square, limit = dx * dx + dy * dy, threshold * threshold
+        if _TINY < limit < _HUGE and square < _HUGE and not (limit * _BELOW <= square <= limit * _ABOVE):
+            apart = square > limit
+        else:
+            apart = math.hypot(dx, dy) > threshold
+        if apart:
             breaks[i] = 1
             last_break = i
     if not wraps or last_break < 0:
@@ -269,12 +282,21 @@ def _detect(ranges, cos_a, sin_a, settings, rects, work, index_work, count):  # 
             middle_x, middle_y = 0.5 * (first_x + last_x), 0.5 * (first_y + last_y)
             # sagitta: how far the group bulges toward the sensor; reach: farthest point from the chord's middle
             sagitta = -np.inf
-            reach = -np.inf
+            farthest = 0.0  # the largest squared distance from the middle
             for a in range(start, end + 1):
                 bulge = -((qx[a] - first_x) * normal_x + (qy[a] - first_y) * normal_y)
                 sagitta = bulge if bulge > sagitta else sagitta
-                distance = math.hypot(qx[a] - middle_x, qy[a] - middle_y)
-                reach = distance if distance > reach else reach
+                dx, dy = qx[a] - middle_x, qy[a] - middle_y
+                square = dx * dx + dy * dy
+                farthest = square if square > farthest else farthest
+            # reach = the largest hypot: only points whose square is within 1e-9 of the largest can have it
+            candidate = farthest * _BELOW if _TINY < farthest < _HUGE else -1.0
+            reach = -np.inf
+            for a in range(start, end + 1):
+                dx, dy = qx[a] - middle_x, qy[a] - middle_y
+                if dx * dx + dy * dy >= candidate:
+                    distance = math.hypot(dx, dy)
+                    reach = distance if distance > reach else reach
             sagitta = sagitta if sagitta > 0.0 else 0.0
             depth = half_depth - sagitta
             depth = depth if depth > 0.0 else 0.0
@@ -296,15 +318,15 @@ def _detect(ranges, cos_a, sin_a, settings, rects, work, index_work, count):  # 
             if keep:  # merge into the first earlier enemy nearer than merge_distance
                 merged = False
                 for e in range(found):
-                    dx, dy = cx - centre_x[e], cy - centre_y[e]
+                    dx, dy = cx - centres[2 * e], cy - centres[2 * e + 1]
                     if math.sqrt(dx * dx + dy * dy) < merge_distance:
-                        centre_x[e] = 0.5 * (centre_x[e] + cx)
-                        centre_y[e] = 0.5 * (centre_y[e] + cy)
+                        centres[2 * e] = 0.5 * (centres[2 * e] + cx)
+                        centres[2 * e + 1] = 0.5 * (centres[2 * e + 1] + cy)
                         radius[e] = r if r > radius[e] else radius[e]
                         merged = True
                         break
                 if not merged:
-                    centre_x[found], centre_y[found], radius[found] = cx, cy, r
+                    centres[2 * found], centres[2 * found + 1], radius[found] = cx, cy, r
                     found += 1
         start = end + 1
     count[0] = found
@@ -317,8 +339,9 @@ class Kernels:
     Attributes:
         scan: ``scan(cos (n,), sin (n,), table (7, k), settings (8,), z (n,), u (n,)) -> ranges (n,), index (n,)``.
         perturb: ``perturb(ranges (n,), z (n,), u (n,), settings (5,)) -> ranges (n,)``.
-        detect: ``detect(ranges (n,), cos (n,), sin (n,), settings (18,), rects (p, 4), work (10, n) float64,
-            index_work (5, n) int64) -> count ()``; the enemies in ``work[7:10, :count]``.
+        detect: ``detect(ranges (n,), cos (n,), sin (n,), settings (18,), rects (p, 4), work (9, n) float64,
+            index_work (5, n) int64) -> count ()``; the enemies' centres in ``work[7, :2 count]``, radii in
+            ``work[8, :count]``.
     """
 
     scan: Any
@@ -338,7 +361,8 @@ def compiled() -> Kernels:
             from numba import guvectorize
 
             def build(signature: str, layout: str, function: Any) -> Any:
-                return guvectorize([signature], layout, nopython=True, cache=True)(function)
+                gufunc = guvectorize([signature], layout, nopython=True, cache=True)(function)
+                return getattr(gufunc, "ufunc", gufunc)  # the numpy gufunc itself: no Python wrapper per call
 
             _compiled = Kernels(
                 scan=build(

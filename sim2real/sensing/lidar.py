@@ -6,6 +6,7 @@ once (:attr:`sim2real.world.geometry.Boxes.ray_table`) and per-LiDAR beam angles
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -56,21 +57,28 @@ class LidarSpec:
 
     @property
     def angle_increment(self) -> float:
-        fov = np.deg2rad(self.fov_deg)
-        return float(fov / self.beams if self.fov_deg >= 360 else fov / (self.beams - 1))
+        return _beam_layout(self.fov_deg, self.beams)[1]
 
     @property
     def angle_min(self) -> float:
-        return float(-np.pi if self.fov_deg >= 360 else -0.5 * np.deg2rad(self.fov_deg))
+        return _beam_layout(self.fov_deg, self.beams)[0]
 
     def laser_pose(self, robot: Pose2D) -> Pose2D:
         """Map-frame pose of the laser for a robot at ``robot``."""
-        c, s = np.cos(robot.yaw), np.sin(robot.yaw)
+        c, s = math.cos(robot.yaw), math.sin(robot.yaw)
         return Pose2D(
             robot.x + c * self.mount_x - s * self.mount_y,
             robot.y + s * self.mount_x + c * self.mount_y,
             robot.yaw + self.mount_yaw,
         )
+
+
+@lru_cache(maxsize=64)
+def _beam_layout(fov_deg: float, beams: int) -> tuple[float, float]:
+    """(angle_min, angle_increment) in radians of ``beams`` beams over ``fov_deg`` degrees (360: a full turn)."""
+    fov = np.deg2rad(fov_deg)
+    increment = float(fov / beams if fov_deg >= 360 else fov / (beams - 1))
+    return float(-np.pi if fov_deg >= 360 else -0.5 * np.deg2rad(fov_deg)), increment
 
 
 @lru_cache(maxsize=64)
@@ -148,7 +156,8 @@ def simulate_scan(
     Returns the scan and, per beam, the index of the box the noise-free beam hit (-1: none).
     """
     laser = spec.laser_pose(robot)
-    angles = beam_angles(spec.angle_min, spec.angle_increment, spec.beams) + laser.yaw
+    angle_min, increment = _beam_layout(spec.fov_deg, spec.beams)
+    angles = beam_angles(angle_min, increment, spec.beams) + laser.yaw
     z = u = _zeros(spec.beams)
     noise = dropout = 0.0
     if rng is not None:  # the draws of the old code, in its order
@@ -159,5 +168,4 @@ def simulate_scan(
     settings = np.array([laser.x, laser.y, spec.range_max, 1.0, noise, dropout, 0.0, spec.range_min])
     with np.errstate(divide="ignore", invalid="ignore"):  # rays parallel to a box's side divide by zero
         ranges, index = compiled().scan(np.cos(angles), np.sin(angles), scene.ray_table, settings, z, u)
-    scan = Scan(ranges, spec.angle_min, spec.angle_increment, spec.range_min, spec.range_max, stamp)
-    return scan, index
+    return Scan(ranges, angle_min, increment, spec.range_min, spec.range_max, stamp), index

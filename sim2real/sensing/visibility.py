@@ -10,9 +10,8 @@ from sim2real.world.geometry import Boxes
 
 def visible_enemies(beam_hits: np.ndarray, n_static: int, n_enemies: int, min_points: int) -> int:
     """Ground truth: enemies hit by at least ``min_points`` noise-free beams (box indices after the static ones)."""
-    enemy_of_beam = beam_hits[beam_hits >= n_static] - n_static
-    counts = np.bincount(enemy_of_beam, minlength=n_enemies)
-    return int(np.sum(counts >= min_points))
+    beams_per_box = np.bincount(beam_hits + 1, minlength=n_static + n_enemies + 1)  # index 0: no hit
+    return int(np.count_nonzero(beams_per_box[n_static + 1 :] >= min_points))
 
 
 def static_scene(arena: Arena) -> Boxes:

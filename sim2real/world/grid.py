@@ -10,6 +10,7 @@ the field or overlaps a known obstacle or an extra box (an enemy).
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 from enum import StrEnum
@@ -78,13 +79,13 @@ class Grid:
                 f"{self.footprint[0]} x {self.footprint[1]} m robot in {self.describe()}"
             )
 
-    @property
+    @cached_property
     def n_cols(self) -> int:
         if self.cells is not None:
             return int(self.cells[1])
         return int(np.floor(self.arena.width / self.cell_size + self.slack + 1e-9))
 
-    @property
+    @cached_property
     def n_rows(self) -> int:
         if self.cells is not None:
             return int(self.cells[0])
@@ -125,7 +126,7 @@ class Grid:
     def cell_of(self, x: float, y: float) -> Cell:
         """The cell containing map-frame point (x, y) (may lie outside the grid)."""
         ox, oy = self._offset
-        return (int(np.floor((y - oy) / self.cell_size)), int(np.floor((x - ox) / self.cell_size)))
+        return (math.floor((y - oy) / self.cell_size), math.floor((x - ox) / self.cell_size))
 
     def in_grid(self, cell: Cell) -> bool:
         return 0 <= cell[0] < self.n_rows and 0 <= cell[1] < self.n_cols
