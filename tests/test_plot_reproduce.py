@@ -20,9 +20,11 @@ def reproduce():
 
 def test_stages_cover_the_study_through_the_joblib_launcher(reproduce, tmp_path: Path) -> None:
     args = reproduce.parse_args(["--seeds", "3", "--episodes", "5", "--jobs", "2", "--out", str(tmp_path)])
-    stages = dict(reproduce.stage_commands(args))
-    assert list(stages) == ["pilco", "dqn", "dqn_lr_sweep"]
-    for stage, command in stages.items():
+    stages = dict(reproduce.stage_overrides(args))
+    assert list(stages) == ["pilco", "dqn", "dqn_lr_sweep", "pilco_warm"]
+    study = reproduce.Study(out=tmp_path, jobs=2, dry_run=True)
+    for stage, overrides in stages.items():
+        command = study.sweep_args(stage, overrides)
         assert {"-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "seed=range(3)", "train.episodes=5"} <= set(
             command
         )
@@ -33,21 +35,17 @@ def test_stages_cover_the_study_through_the_joblib_launcher(reproduce, tmp_path:
 
 
 def test_warm_start_uses_each_seeds_sim_run(reproduce, tmp_path: Path) -> None:
+    """Stage 1 names its job dirs by seed, so each warm-started job finds its own seed's 1v2 sim run."""
     args = reproduce.parse_args(["--seeds", "2", "--out", str(tmp_path)])
-    source = tmp_path / "pilco" / "3_pilco_1v2_sim_s1"
-    source.mkdir(parents=True)
-    commands = reproduce.warm_commands(args)
-    assert len(commands) == 2
-    assert (
-        f"algo.init_from={source.resolve()}" in commands[1]
-        and "backend=twin" in commands[1]
-        and "seed=1" in commands[1]
-    )
-    assert "train.episodes=40" in commands[1]
+    stages = dict(reproduce.stage_overrides(args))
+    assert reproduce.PILCO_SUBDIR in stages["pilco"]
+    warm = stages["pilco_warm"]
+    assert f"algo.init_from={(tmp_path / 'pilco').resolve()}/pilco_1v2_sim_s${{seed}}" in warm
+    assert {"backend=twin", "case=1v2", "seed=range(2)", "train.episodes=40"} <= set(warm)
 
 
 def test_dry_run_prints_every_command_and_the_total_time(reproduce, tmp_path: Path, capsys) -> None:
     assert reproduce.main(["--dry-run", "--seeds", "1", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert out.count("$ sim2real-train") == 4 and "$ sim2real-plot" in out and "total time:" in out
+    assert out.count("$ sim2real-train -m") == 4 and "$ sim2real-plot" in out and "total time:" in out
     assert not any(tmp_path.iterdir())
