@@ -19,7 +19,7 @@ from sim2real.envs.oracle import (
     solve_visibility,
     visibility_map,
 )
-from sim2real.robots.base import Backend, MoveOutcome
+from sim2real.robots.base import Backend, MoveOutcome, SimulatedField
 from sim2real.sensing.detection import Detection, DetectionParams, detect_enemies
 from sim2real.world.arena import ArenaError
 from sim2real.world.build import World
@@ -80,7 +80,7 @@ class ArenaEnv(gym.Env[np.ndarray, int]):
         self.backend, self.backend_params = backend, backend_params
         self.lidar = self.backend_params.lidar
         self.nominal_oracle = self._solve_oracle()
-        field = getattr(self.backend, "field", None)
+        field = self.backend.field if isinstance(self.backend, SimulatedField) else None
         #: the optimum of the world the robot really is in: the nominal one, or that of the gap's field
         self.oracle = (
             solve_field(self.world, field, self.lidar, self.detection_params)
@@ -128,9 +128,9 @@ class ArenaEnv(gym.Env[np.ndarray, int]):
         gap's clutter included, one move's drift); the oracle then maximises the summed reward probabilities. This
         is what a perfect policy earns on average; ``self.oracle`` is the noise-free optimum.
         """
-        field = getattr(self.backend, "field", None)
-        if field is None:
+        if not isinstance(self.backend, SimulatedField):
             raise TypeError(f"{type(self.backend).__name__} has no simulated field to probe")
+        field = self.backend.field
         probe_backend = copy.deepcopy(self.backend)
         probe_backend.reset(self.world.case.start_pose, seed=seed)
 

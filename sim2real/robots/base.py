@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, Protocol, get_args
+from typing import TYPE_CHECKING, Literal, Protocol, get_args, runtime_checkable
 
 from sim2real.core.types import Pose2D, Scan
+
+if TYPE_CHECKING:
+    from sim2real.robots.gap import Field
 
 #: Why an iteration ended as it did (steps.csv ``outcome``):
 #: ``reached`` the goal cell; the robot stayed because the goal was ``blocked`` (obstacle or enemy cell),
@@ -70,6 +73,18 @@ class Backend(Protocol):
 
     def close(self) -> None:
         """Release connections; cancel anything still running."""
+        ...
+
+
+@runtime_checkable
+class SimulatedField(Protocol):
+    """A backend that simulates the field it drives on (the simulator and its twin): the field drawn from its
+    reality gap, and a scan from any cell of it (what the expected optimum probes)."""
+
+    field: Field
+
+    def sense_in(self, cell: tuple[int, int]) -> MoveOutcome:
+        """Scan and pose of the robot stopped in ``cell`` (row, col), without moving it there."""
         ...
 
 

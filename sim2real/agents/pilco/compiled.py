@@ -14,7 +14,9 @@ from __future__ import annotations
 import logging
 import os
 import shutil
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import torch
 
@@ -62,7 +64,7 @@ class RolloutRunner:
         self.backend = backend  # "aot_eager" traces the same graphs without generating code (tests)
         self.enabled = should_compile(mode, steps_per_episode)
         self.new_graphs = 0
-        self._segment = None
+        self._segment: Callable[..., Any] | None = None
         self._ready: set[bool] = set()  # gradient modes whose graph exists
 
     @property
@@ -104,7 +106,7 @@ class RolloutRunner:
                 path.mkdir(parents=True, exist_ok=True)
                 os.environ["TORCHINDUCTOR_CACHE_DIR"] = str(path)
             # a C++ wrapper around the kernels: the Python one cost ~1 us per op (measured: 5.1 -> 4.2 ms per step)
-            options = {"cpp_wrapper": True} if self.backend == "inductor" else None
+            options: dict[str, Any] | None = {"cpp_wrapper": True} if self.backend == "inductor" else None
             self._segment = torch.compile(
                 rollout_segment, fullgraph=True, dynamic=False, backend=self.backend, options=options
             )

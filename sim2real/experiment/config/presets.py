@@ -82,7 +82,14 @@ def build_params(cls: type[T], values: Mapping[str, Any] | Any, key: str) -> T:
     except ConfigError:
         raise
     except ValueError as err:
-        raise ConfigError(f"{key}: {err}" if key else str(err)) from err
+        raise ConfigError(_named(key, str(err))) from err
+
+
+def _named(key: str, message: str) -> str:
+    """``message`` naming ``key`` once: prefixed with it unless it already starts with that key (``algo.lr = ...``)."""
+    if not key or message.startswith((f"{key} ", f"{key}.", f"{key}[")):
+        return message
+    return f"{key}: {message}"
 
 
 def _join(key: str, name: object) -> str:

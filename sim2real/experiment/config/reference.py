@@ -245,11 +245,12 @@ def render_table(table: SchemaTable, *, option_label: str = "option") -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for row in table.rows:
         if row.group is not None:
-            default = f"group [`{row.group}`](#{row.group})"
+            default = f"see [`{row.group}`](#{row.group})"
             cells = [f"`{row.key}`", "group", default, *["" for _ in varying], _cell(row.meaning)]
         else:
             values = [_code(row.options[name]) if name in row.options else "" for name in varying]
-            cells = [f"`{row.key}`", f"`{_cell(row.type)}`", _code(row.default), *values, _cell(row.meaning)]
+            kind = " or ".join(f"`{part}`" for part in row.type.split(" | "))
+            cells = [f"`{row.key}`", kind, _code(row.default), *values, _cell(row.meaning)]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
