@@ -51,6 +51,7 @@ def test_return(env, agent) -> float:
 
 def run_task(task: str, seed: int, episodes: int, params: dict[str, Any]) -> dict[str, Any]:
     """One seed of one task; returns its record."""
+    import gymnasium as gym
     import torch
 
     from sim2real.agents.pilco.agent import make_agent
@@ -67,7 +68,10 @@ def run_task(task: str, seed: int, episodes: int, params: dict[str, Any]) -> dic
     env, test_env = make_task_env(config), make_task_env(config)
     seed_everything(seed)
     agent = make_agent(PilcoParams(**params), env, seed, task=load_model_task(config))
-    random_return = test_return(test_env, RandomAgent(test_env.action_space, seed))
+    space = test_env.action_space
+    if not isinstance(space, gym.spaces.Discrete | gym.spaces.Box):
+        raise TypeError(f"{task}: a random policy needs a Discrete or Box action space, not {space}")
+    random_return = test_return(test_env, RandomAgent(space, seed))
     returns, compute, cpu, train_returns, diagnostics = [], [], [], [], []
     for episode in range(episodes):
         result = run_episode(env, agent, learn=True, seed=seed if episode == 0 else None)

@@ -25,10 +25,13 @@ from sim2real.envs.arena_env import ArenaEnv
 from sim2real.envs.oracle import expected_reward_map
 from sim2real.experiment.config.presets import preset
 from sim2real.experiment.factory import build_arena_env
+from sim2real.robots.base import SimulatedField
 
 
 def nominal_path_expected(env: ArenaEnv, actions: tuple[int, ...], scans_per_cell: int = 32) -> float:
     """Summed reward probability along ``actions`` on the field of ``env`` (moves the field blocks: stays)."""
+    if not isinstance(env.backend, SimulatedField):
+        raise TypeError(f"the survey probes a simulated field; {type(env.backend).__name__} has none")
     probe_backend = copy.deepcopy(env.backend)
     probe_backend.reset(env.world.case.start_pose, seed=0)
     nav = env.backend.field.nav_grid
