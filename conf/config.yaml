@@ -1,5 +1,6 @@
-# sim2real-train: the primary config. Every key is overridable on the command line (key=value).
-# The schema is sim2real.experiment.config.schema.TrainConfig; each group is validated against its dataclass.
+# sim2real-train: the primary config. Every key is overridable on the command line (key=value); each key's
+# default and meaning is in its schema, sim2real.experiment.config.schema.TrainConfig (sim2real-train --help,
+# docs/guide/configuration.md). Each group is validated against its dataclass.
 defaults:
   - train_schema
   - task: arena
@@ -11,21 +12,6 @@ defaults:
   - algo: pilco
   - override hydra/help: sim2real
   - _self_
-
-seed: 0
-train:
-  episodes: ${algo.train_episodes}  # training episodes (default: the algorithm's own, DQL 400, Deep PILCO 30)
-eval:
-  episodes: 10           # one-episode tests of the final greedy policy after training (0: none)
-resume: null             # sim2real-train resume=<run dir> continues a stopped run
-transfer:
-  mode: none             # none | finetune (continue transfer.source's final agent) | zero_shot (only test it)
-  source: null           # the trained run's dir, or a folder of runs (the one with this algo, case and seed)
-output:
-  progress: true         # tqdm bar on a terminal; plain lines (every log_every episodes) otherwise
-  log_every: 10
-torch_threads: 1
-torch_flush_denormal: true  # flush denormal floats to zero (x86): trained networks produce them, 2-3x slower fits
 
 hydra:
   run:

@@ -1,21 +1,12 @@
 # sim2real-eval: the primary config. Zero-shot transfer: test a trained run's final greedy policy on a backend.
-# Schema: sim2real.experiment.config.schema.EvalAppConfig; the run's own algo, arena, case and detection are used.
+# Schema (each key's default and meaning): sim2real.experiment.config.schema.EvalAppConfig; the run's own algo,
+# arena, case and detection are used.
 defaults:
   - eval_schema
   - backend: twin
   - gap: null            # gap=none|mild|strong: the reality gap of a simulated backend (backend.gap.*)
   - override hydra/help: sim2real_eval
   - _self_
-
-run: ???                 # the trained run dir (sim2real-train's) whose final agent is tested
-seed: null               # seeds the test episodes; null = the run's own seed
-eval:
-  episodes: 10           # one-episode tests of the greedy policy (the paper ran ten)
-output:
-  progress: true
-  log_every: 10
-torch_threads: 1
-torch_flush_denormal: true
 
 hydra:
   run:

@@ -23,9 +23,10 @@ def compose_train(overrides: list[str], hydra_config: bool = False):
 def test_defaults_train_deep_pilco_and_each_algorithm_sets_its_episodes():
     cfg = compose_train([])
     assert (cfg.arena.name, cfg.case.name, cfg.backend.name, cfg.algo.name) == ("icra2019", "1v2", "sim", "pilco")
-    assert (cfg.train.episodes, cfg.eval.episodes, cfg.resume, cfg.torch_threads) == (30, 10, None, 1)
-    assert compose_train(["algo=dqn"]).train.episodes == 400
-    assert compose_train(["algo=dqn", "train.episodes=7"]).train.episodes == 7
+    assert (cfg.train.episodes, cfg.eval.episodes, cfg.resume, cfg.torch_threads) == (None, 10, None, 1)
+    assert validate(cfg).train_episodes == 30  # null: the algorithm's own
+    assert validate(compose_train(["algo=dqn"])).train_episodes == 400
+    assert validate(compose_train(["algo=dqn", "train.episodes=7"])).train_episodes == 7
 
 
 def test_dqn_defaults_are_the_paper_settings():

@@ -87,8 +87,8 @@ class ArenaEnv(gym.Env[np.ndarray, int]):
             if field is not None and field.params.active
             else self.nominal_oracle
         )
-        if detection_slots < max(1, case_params.target):
-            raise ArenaError(f"detection_slots = {detection_slots} must be at least case.target = {case_params.target}")
+        if detection_slots < max(1, self.target):
+            raise ArenaError(f"detection_slots = {detection_slots} must be at least case.target = {self.target}")
         self.slots = detection_slots
         b = self.world.arena.bounds
         low = np.array([b.x_min - 1, b.y_min - 1] + [PAD] * 2 * self.slots + [0], dtype=np.float32)
@@ -107,7 +107,10 @@ class ArenaEnv(gym.Env[np.ndarray, int]):
 
     @property
     def target(self) -> int:
-        return self.world.case.target
+        """n: the number of detected enemies that earns reward 1."""
+        target = self.world.case.target
+        assert target is not None  # Case resolves null to its number of enemies
+        return target
 
     def _solve_oracle(self) -> OracleResult:
         """The best possible episode; fails when no rewarding cell can be reached from the start."""

@@ -100,15 +100,9 @@ def build_backend(
     *,
     world: World,
     detection: DetectionParams,
-    instance: Backend | None = None,
 ) -> BuiltBackend:
-    """The backend named by ``values["kind"]``: the simulator (``sim``) or a robot through rosbridge (``ros``).
-
-    ``instance``: use this backend object instead of building one (tests), with ``values`` as its params.
-    """
+    """The backend named by ``values["kind"]``: the simulator (``sim``) or a robot through rosbridge (``ros``)."""
     params = build_backend_params(values)
-    if instance is not None:
-        return BuiltBackend(instance, params)
     if isinstance(params, SimParams):
         backend = SimBackend(
             arena=world.arena,
@@ -132,12 +126,11 @@ def build_arena_env(
     detection: str | Mapping[str, Any] | DetectionParams = "default",
     detection_slots: int = 3,
     episode_length: int | None = None,
-    backend_instance: Backend | None = None,
 ) -> ArenaEnv:
     """The arena env from presets or values: ``gym.make("sim2real/Arena-v0", case="1v2", backend="twin")``."""
     world = build_world(arena=arena, case=case, episode_length=episode_length)
     detection_params = build_params(DetectionParams, _values("detection", detection), "detection")
-    built = build_backend(backend, world=world, detection=detection_params, instance=backend_instance)
+    built = build_backend(backend, world=world, detection=detection_params)
     return ArenaEnv(
         world=world,
         backend=built.backend,
@@ -162,6 +155,12 @@ class RunSections:
     @property
     def train(self) -> TrainSection:
         return self.config.train
+
+    @property
+    def train_episodes(self) -> int:
+        """``train.episodes``, or where it is null the algorithm's own default (``algo.train_episodes``)."""
+        episodes = self.config.train.episodes
+        return int(self.algo.train_episodes) if episodes is None else episodes
 
     @property
     def eval(self) -> EvalSection:
@@ -308,7 +307,7 @@ def build_run(cfg: DictConfig, run_dir: Path) -> BuiltRun:
     case, backend = run_labels(task=task.name, env_id=task.env_id, case=cfg.case.name, backend=cfg.backend.name)
     spec = RunSpec(
         run_dir=run_dir,
-        train_episodes=0 if transfer.mode == "zero_shot" else sections.train.episodes,
+        train_episodes=0 if transfer.mode == "zero_shot" else sections.train_episodes,
         eval_episodes=sections.eval.episodes,
         seed=seed,
         labels={"algo": cfg.algo.name, "case": case, "backend": backend, "seed": seed},

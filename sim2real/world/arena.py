@@ -74,13 +74,6 @@ class Arena:
         )
         return np.asarray(inside.any(axis=-1))
 
-    def obstacle_at(self, x: float, y: float) -> str | None:
-        """Name of an obstacle containing (x, y), or None."""
-        for rect in self.obstacles:
-            if bool(rect.contains(x, y)):
-                return rect.name or "an obstacle"
-        return None
-
 
 def translated(arena: Arena, dx: float, dy: float) -> Arena:
     """The same arena moved by (dx, dy) metres: bounds, obstacles and zones (e.g. a ROS map into the field frame)."""

@@ -17,26 +17,30 @@ from sim2real.world.geometry import box_corners, convex_polygons_overlap
 
 @dataclass
 class Case:
-    """Start and enemy placement, map frame.
+    """Start and enemy placement, map frame. The defaults are the paper's 1v2 case (``conf/case/1v2.yaml``): the
+    1v1 enemy in the blue supply zone, and one east of the centre obstacle O4.
 
     Attributes:
         name: label (``1v1``, ``1v2``).
         start: robot start [x, y] in metres (yaw 0); it must be a cell centre of the grid.
         enemies: one [x, y, yaw_deg] per enemy robot, metres and degrees. Enemies do not move.
-        target: n, the number of visible enemies that earns reward 1.
+        target: n, the number of visible enemies that earns reward 1; null = every enemy (``len(enemies)``: 1v1
+            one, 1v2 two).
         episode_length: iterations (moves) per episode.
     """
 
     name: str = "1v2"
     start: list[float] = field(default_factory=lambda: [0.5, 0.5])
-    enemies: list[list[float]] = field(default_factory=list)
-    target: int = 1
+    enemies: list[list[float]] = field(default_factory=lambda: [[4.5, 1.0, 90.0], [5.5, 3.5, 90.0]])
+    target: int | None = None
     episode_length: int = 10
 
     def __post_init__(self) -> None:
         pair("case.start", self.start, "[x, y] in metres", error=ArenaError)
         for i, enemy in enumerate(self.enemies):
             require(len(enemy) == 3, f"case.enemies[{i}] = {list(enemy)} must be [x, y, yaw_deg]", error=ArenaError)
+        if self.target is None:
+            self.target = len(self.enemies)
         require(
             0 <= self.target <= len(self.enemies),
             f"case.target = {self.target} must lie between 0 and the number of enemies ({len(self.enemies)})",

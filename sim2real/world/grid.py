@@ -26,7 +26,7 @@ Cell = tuple[int, int]
 #: Action index -> (d_row, d_col): 0 east (+x), 1 north (+y), 2 west (-x), 3 south (-y).
 MOVES: tuple[Cell, ...] = ((0, 1), (1, 0), (0, -1), (-1, 0))
 MOVE_NAMES: tuple[str, ...] = ("east", "north", "west", "south")
-#: Most cells a grid may have: set-up (free cells, the oracle's visibility map) costs about 0.1 ms per cell.
+#: Most cells a grid may have: the set-up (free cells, the oracle's visibility map) grows with every cell.
 MAX_CELLS = 100_000
 
 

@@ -225,13 +225,6 @@ class FrozenDynamics:
     classes: list[int] = field(default_factory=list)
     class_from_transition: bool = False
 
-    def tensors(self) -> list[torch.Tensor]:
-        """Every tensor, in a fixed order (the compiled rollout takes them as inputs)."""
-        optional = [t for t in (self.class_w,) if t is not None]
-        pairs = [t for pair in [*self.hidden, *self.observe] for t in pair]
-        head = [self.delta_w, self.delta_b, self.class_w_out, self.class_b, self.noise_var]
-        return [self.state_w, self.first_b, *optional, self.action_w, *pairs, *head]
-
 
 def freeze_dynamics(
     model: DropoutDynamics,

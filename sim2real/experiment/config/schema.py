@@ -36,12 +36,12 @@ from sim2real.world.case import Case
 class TrainSection:
     """``train.*``: the training phase."""
 
-    #: training episodes; ``conf/config.yaml`` sets it to ``${algo.train_episodes}``, each algorithm's own default
-    #: (Deep PILCO 30, DQL and random 400: the paper stopped its real-robot DQL runs at 400)
-    episodes: int = 400
+    #: training episodes; null = the algorithm's own default, ``algo.train_episodes`` (Deep PILCO 30, DQL and
+    #: random 400: the paper stopped its real-robot DQL runs at 400)
+    episodes: int | None = None
 
     def __post_init__(self) -> None:
-        at_least("train.episodes", self.episodes, 1)
+        at_least("train.episodes", self.episodes, 1, optional=True)
 
 
 @dataclass
@@ -115,8 +115,7 @@ class TrainConfig:
     resume: str | None = None  #: a run dir to continue (``sim2real-train resume=<run dir>``)
     output: OutputSection = field(default_factory=OutputSection)
     torch_threads: int = 1  #: torch.set_num_threads; 1 is fastest for these tiny networks
-    #: torch.set_flush_denormal: denormal floats (trained networks produce them) made Deep PILCO's fits 2-3x slower
-    #: on x86
+    #: torch.set_flush_denormal: trained networks produce denormal floats, which slow Deep PILCO's fits on x86
     torch_flush_denormal: bool = True
     #: the environment: the built-in arena (default) or a Gymnasium task (``task=pendulum``)
     task: TaskParams = field(default_factory=TaskParams)

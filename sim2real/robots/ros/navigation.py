@@ -55,10 +55,9 @@ class GoalResult:
 
 @dataclass
 class GoalHandle:
-    """One goal sent. ``sent_wall`` is the local wall clock when it was sent."""
+    """One goal sent."""
 
     goal_id: str
-    sent_wall: float
     done: threading.Event = field(default_factory=threading.Event)
     result: GoalResult | None = None
 
@@ -112,7 +111,7 @@ class Ros1ActionNavigator:
         return f"no status message on {where} within {timeout_s} s: is the navigation stack running?"
 
     def send(self, target: dict[str, Any]) -> GoalHandle:
-        handle = GoalHandle(_new_goal_id("goal"), time.time())
+        handle = GoalHandle(_new_goal_id("goal"))
         self._handles[handle.goal_id] = handle
         self.active = handle
         goal_msg = {
@@ -200,7 +199,7 @@ class Nav2Navigator:
     def send(self, target: dict[str, Any]) -> GoalHandle:
         if self.client is None:
             raise LinkLost(f"{self.link.where}: no action client (not connected)")
-        handle = GoalHandle(_new_goal_id("nav2"), time.time())
+        handle = GoalHandle(_new_goal_id("nav2"))
         self.active = handle
 
         def finished(result: Any) -> None:
