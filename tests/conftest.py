@@ -13,7 +13,16 @@ os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # before anything imports numba
 # hypothesis keeps its example database and caches in ./.hypothesis by default: tests write only to temporary dirs
 os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", os.path.join(tempfile.gettempdir(), "sim2real-hypothesis"))
 
+from hypothesis import HealthCheck, settings
 from support.cli import TRAIN, subprocess_env
+
+# Property tests draw the same examples on every run (derandomised: a seed per test, no example database), so the
+# suite cannot fail by chance, in CI or in `make test`. `SIM2REAL_HYPOTHESIS=explore` draws new examples each run
+# (more of them): for looking for new counterexamples, which then become explicit @example cases.
+_PROPERTY_PROFILE = {"database": None, "deadline": None, "suppress_health_check": [HealthCheck.function_scoped_fixture]}
+settings.register_profile("fixed", derandomize=True, print_blob=True, **_PROPERTY_PROFILE)
+settings.register_profile("explore", derandomize=False, print_blob=True, **_PROPERTY_PROFILE)
+settings.load_profile(os.environ.get("SIM2REAL_HYPOTHESIS", "fixed"))
 
 # A suite started in the background by a non-interactive shell inherits SIGINT as ignored, and an ignored signal
 # stays ignored in every subprocess: the Ctrl-C tests need Python's own handling, here and in the CLIs they start.

@@ -1,7 +1,13 @@
 import numpy as np
 import pytest
 
-from sim2real.world.geometry import Rect, box_corners, convex_polygons_overlap, points_in_convex_polygon
+from sim2real.world.geometry import (
+    OVERLAP_TOLERANCE_M,
+    Rect,
+    box_corners,
+    convex_polygons_overlap,
+    points_in_convex_polygon,
+)
 
 
 def test_rect_contains_inflate_and_overlap():
@@ -12,6 +18,18 @@ def test_rect_contains_inflate_and_overlap():
     assert (grown.x_min, grown.y_min, grown.x_max, grown.y_max) == (0.5, 1.5, 3.5, 3.0)
     assert r.overlaps(Rect(2.9, 2.4, 4.0, 4.0))
     assert not r.overlaps(Rect(3.0, 2.0, 4.0, 2.5))  # touching edges do not overlap
+
+
+@pytest.mark.parametrize("depth_m", [0.0, 1e-12, 0.5 * OVERLAP_TOLERANCE_M, 2 * OVERLAP_TOLERANCE_M, 1e-6, 0.3])
+@pytest.mark.parametrize("turned", [False, True])
+def test_both_overlap_tests_use_one_tolerance(depth_m: float, turned: bool) -> None:
+    """Two unit squares overlapping by ``depth_m`` (along x, or along y): the same answer from both tests."""
+    a = Rect(0.0, 0.0, 1.0, 1.0)
+    b = Rect(0.0, 1.0 - depth_m, 1.0, 2.0 - depth_m) if turned else Rect(1.0 - depth_m, 0.0, 2.0 - depth_m, 1.0)
+    expected = depth_m > OVERLAP_TOLERANCE_M
+    assert a.overlaps(b) is expected and b.overlaps(a) is expected
+    assert convex_polygons_overlap(a.corners(), b.corners()) is expected
+    assert convex_polygons_overlap(b.corners(), a.corners()) is expected
 
 
 def test_rect_rejects_negative_size():

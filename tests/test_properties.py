@@ -1,6 +1,8 @@
 """Property-based tests (hypothesis) of the pure parts: geometry, ray casting against boxes, the grid, detection on
 synthetic scans, the map_server loader and writer, and config validation (every non-finite or out-of-range number
-is refused naming its key). Few examples each and no deadline: the cores are shared."""
+is refused naming its key). Few examples each and no deadline: the cores are shared. The examples are the same on
+every run (the derandomised profile of ``conftest.py``); ``SIM2REAL_HYPOTHESIS=explore`` draws new ones, ten times as
+many."""
 
 from __future__ import annotations
 
@@ -11,7 +13,7 @@ import typing
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from sim2real.agents.dqn_params import DQNParams
@@ -32,12 +34,12 @@ from sim2real.world.geometry import Boxes, Rect, box_corners, convex_polygons_ov
 from sim2real.world.grid import MOVES, Grid
 from sim2real.world.rosmap import load_ros_map, write_ros_map
 
-FEW = settings(
-    max_examples=25, deadline=None, database=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
-)
-SOME = settings(
-    max_examples=60, deadline=None, database=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
-)
+#: a numpy warning (overflow, invalid value) is a failure here: it used to hide behind a passing test
+pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")
+
+_SCALE = 10 if not settings.default.derandomize else 1  # exploring: many more examples
+FEW = settings(max_examples=25 * _SCALE)
+SOME = settings(max_examples=60 * _SCALE)
 
 
 def num(low: float, high: float) -> st.SearchStrategy[float]:
@@ -59,6 +61,7 @@ def rects(draw, name: str = "r") -> Rect:
 # ------------------------------------------------------------------------------------- geometry
 @SOME
 @given(rects(), rects(), num(0, 2))
+@example(Rect(0, 1, 1, 2), Rect(0, 1e-12, 1, 1.000000000001), 0.0)  # overlapping by 1e-12 m: touching, for both
 def test_rect_overlap_is_symmetric_and_inflating_keeps_what_was_inside(a: Rect, b: Rect, margin: float) -> None:
     assert a.overlaps(b) == b.overlaps(a)
     assert a.overlaps(a)
@@ -93,6 +96,7 @@ def test_points_inside_a_box_are_inside_its_polygon(x, y, yaw, length, width, di
 # ------------------------------------------------------------------------------------- ray casting
 @SOME
 @given(coord, coord, angle, size, size, num(-20, 20), num(-20, 20), angle)
+@example(1.0, 1.0, 0.0, 1.0, 0.5, 0.0, -5.0, 2.2250738585072014e-308)  # all but axis-parallel: 1/angle near overflow
 def test_a_ray_hit_lies_on_the_box_border_and_nothing_before_it_is_inside(bx, by, yaw, length, width, ox, oy, ray):
     boxes = Boxes.from_corners([box_corners(bx, by, yaw, length, width)])
     corners = box_corners(bx, by, yaw, length, width)
@@ -132,6 +136,7 @@ def test_rays_from_inside_the_field_stop_at_the_walls(x: float, y: float, yaw: f
 # ------------------------------------------------------------------------------------- the grid
 @FEW
 @given(num(0.3, 2.0), num(0.2, 0.9), num(0.2, 0.9))
+@example(0.45, 0.5, 0.5)  # the robot's footprint ends at the field's edge, up to rounding
 def test_grid_cells_round_trip_and_free_cells_hold_the_robot(cell_size: float, length: float, width: float) -> None:
     arena = arena_from_spec("field", [8.0, 5.0], {"O": [3.0, 2.0, 4.0, 2.5]})
     try:
@@ -144,9 +149,8 @@ def test_grid_cells_round_trip_and_free_cells_hold_the_robot(cell_size: float, l
             assert grid.cell_of(*grid.centre((row, col))) == (row, col)
     for cell in grid.free_cells():
         cx, cy = grid.centre(cell)
-        assert (
-            cx - length / 2 >= 0 and cx + length / 2 <= 8 + 1e-9 and cy - width / 2 >= 0 and cy + width / 2 <= 5 + 1e-9
-        )
+        low, high = (cx - length / 2, cy - width / 2), (cx + length / 2, cy + width / 2)
+        assert min(low) >= -1e-9 and high[0] <= 8 + 1e-9 and high[1] <= 5 + 1e-9  # the grid's rounding allowance
         robot = Rect(cx - length / 2, cy - width / 2, cx + length / 2, cy + width / 2)
         assert not robot.overlaps(arena.obstacles[0])
         for action in range(len(MOVES)):

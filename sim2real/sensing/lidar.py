@@ -85,7 +85,7 @@ def cast_rays(
     rel_x, rel_y = origin[0] - boxes.centre[:, 0], origin[1] - boxes.centre[:, 1]
     local_x, local_y = cos * rel_x + sin * rel_y, cos * rel_y - sin * rel_x  # ray origin in each box's frame
     ca, sa = np.cos(angles)[:, None], np.sin(angles)[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # parallel rays: inf slabs, handled below
         inv_x = 1.0 / (ca * cos + sa * sin)
         inv_y = 1.0 / (sa * cos - ca * sin)
         tx1, tx2 = (-boxes.half[:, 0] - local_x) * inv_x, (boxes.half[:, 0] - local_x) * inv_x

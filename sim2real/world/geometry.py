@@ -11,6 +11,11 @@ from typing import Any
 
 import numpy as np
 
+#: overlaps shallower than this (metres, measured along the separating direction) count as touching, not
+#: overlapping: both :meth:`Rect.overlaps` and :func:`convex_polygons_overlap` use it, so they agree on shapes that
+#: meet up to rounding
+OVERLAP_TOLERANCE_M = 1e-9
+
 
 @dataclass(frozen=True)
 class Rect:
@@ -52,13 +57,11 @@ class Rect:
         )
 
     def overlaps(self, other: Rect) -> bool:
-        """Whether the interiors of two rectangles intersect (touching edges do not count)."""
-        return (
-            self.x_min < other.x_max
-            and other.x_min < self.x_max
-            and self.y_min < other.y_max
-            and other.y_min < self.y_max
-        )
+        """Whether the interiors of two rectangles intersect by more than :data:`OVERLAP_TOLERANCE_M` along both axes
+        (touching edges, up to rounding, do not count)."""
+        depth_x = min(self.x_max, other.x_max) - max(self.x_min, other.x_min)
+        depth_y = min(self.y_max, other.y_max) - max(self.y_min, other.y_min)
+        return depth_x > OVERLAP_TOLERANCE_M and depth_y > OVERLAP_TOLERANCE_M
 
     def corners(self) -> np.ndarray:
         """Corners counter-clockwise from (x_min, y_min), shape (4, 2)."""
@@ -89,15 +92,17 @@ def points_in_convex_polygon(points: np.ndarray, corners: np.ndarray) -> np.ndar
 
 
 def convex_polygons_overlap(a: np.ndarray, b: np.ndarray) -> bool:
-    """Separating-axis test for two convex polygons given as corner arrays; touching does not count."""
+    """Separating-axis test for two convex polygons given as corner arrays (k, 2) in metres: whether they overlap by
+    more than :data:`OVERLAP_TOLERANCE_M` along every edge normal (touching, up to rounding, does not count)."""
     for poly in (a, b):
         edges = np.roll(poly, -1, axis=0) - poly
-        normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
+        normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1).astype(float)
+        length = np.linalg.norm(normals, axis=1)
+        normals = normals[length > 0] / length[length > 0, None]  # unit normals: the depth is in metres
         proj_a = a @ normals.T
         proj_b = b @ normals.T
-        if np.any(
-            (proj_a.max(axis=0) <= proj_b.min(axis=0) + 1e-9) | (proj_b.max(axis=0) <= proj_a.min(axis=0) + 1e-9)
-        ):
+        depth = np.minimum(proj_a.max(axis=0), proj_b.max(axis=0)) - np.maximum(proj_a.min(axis=0), proj_b.min(axis=0))
+        if np.any(depth <= OVERLAP_TOLERANCE_M):
             return False
     return True
 
