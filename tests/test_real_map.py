@@ -1,9 +1,11 @@
 """The decision grid's explicit origin and alignment, the real RoboRTS map as an arena, and as a twin's gap."""
 
-from pathlib import Path
+import json
 
 import numpy as np
+import pandas as pd
 import pytest
+from support.maps import SHARED_MAP, needs_map
 
 from sim2real.core.errors import ConfigError
 from sim2real.experiment.config.presets import build_params, preset
@@ -13,8 +15,6 @@ from sim2real.world.arena import ArenaError, arena_from_spec
 from sim2real.world.build import ArenaParams
 from sim2real.world.grid import Grid
 
-SHARED_MAP = Path(__file__).resolve().parents[1].parent / "shared" / "maps" / "icra2019.yaml"
-needs_map = pytest.mark.skipif(not SHARED_MAP.is_file(), reason="the shared ICRA 2019 map is not beside the project")
 
 
 def rosmap(**extra) -> dict:
@@ -100,3 +100,21 @@ def test_the_real_map_as_the_twins_gap():
     assert params.gap.active and params.gap.map_offset is None  # the map's inner wall corner: 0.10 m here
     shifted = {**backend, "gap": {**backend["gap"], "map_offset": [0.0, 0.0]}}  # left in the map frame
     assert build_arena_env(case="1v2", backend=shifted).backend.field.bounds.x_min == pytest.approx(0.10)
+
+
+@needs_map
+def test_the_real_map_through_sim2real_train_in_both_cases_sim_and_twin_with_and_without_a_gap(train_cli, tmp_path):
+    """What a user runs: arena=rosmap arena.map_yaml=<the RoboRTS map> through the CLI. Its gap used to crash in
+    set-up (the gap's navigation grid lost the map's grid slack: 4 x 7 cells against the nominal 5 x 8)."""
+    sweep = tmp_path / "sweep"
+    args = ["-m", "arena=rosmap", f"arena.map_yaml={SHARED_MAP}", "case=1v1,1v2", "backend=sim,twin", "gap=none,mild",
+            "algo=random", "train.episodes=1", "eval.episodes=1", "output.progress=false", f"hydra.sweep.dir={sweep}"]  # fmt: skip
+    assert train_cli(args) == 0
+    jobs = sorted(p for p in sweep.iterdir() if p.is_dir() and (p / "episodes.csv").is_file())
+    assert len(jobs) == 8
+    for job in jobs:
+        assert pd.read_csv(job / "episodes.csv")["phase"].tolist() == ["train", "test"]
+        field = json.loads((job / "field.json").read_text())
+        assert field["gap"] in ("none", "mild") and field["optimal_reward"] > 0
+        blocked = field["field"]["cells_blocked_on_field"]  # cells of the nominal 8 x 5 grid
+        assert all(0 <= row < 5 and 0 <= col < 8 for row, col in blocked)

@@ -284,15 +284,9 @@ def draw_field(
     blockers = [*obstacles, *extra, *enemies, *_wall_boxes(bounds)]
     shift = np.array([error.dx, error.dy])
     seen_from_stop = tuple(b + shift for b in blockers)  # the robot stops at the goal minus the error
-    nav_grid = Grid(
-        grid.arena,
-        grid.cell_size,
-        grid.footprint,
-        grid.extra_boxes + seen_from_stop,
-        origin=grid.origin,
-        cells=grid.cells,
-        align=grid.align,
-    )
+    # the nominal grid's every placement setting (origin, cells, align, slack) with the true blockers added: the
+    # same cells, so the two grids line up cell by cell
+    nav_grid = dataclasses.replace(grid, extra_boxes=grid.extra_boxes + seen_from_stop)
     return Field(
         params=params,
         scene=static + Boxes.from_corners(enemies),
