@@ -123,31 +123,75 @@ def test_nav2_on_a_bridge_without_ros2_actions_fails_at_once_naming_the_cause(wo
     try:
         with pytest.raises(RobotUnavailable) as refused:
             ros1_types = {"scan_type": "sensor_msgs/LaserScan", "pose_type": "geometry_msgs/PoseWithCovarianceStamped"}
-            backend(world, emu, "ros_nav2", **ros1_types)
+            backend(world, emu, "ros_nav2", connect_timeout_s=10.0, **ros1_types)
     finally:
         emu.stop()
     message = str(refused.value)
-    assert "cannot list ROS 2 action servers" in message and "Unknown operation: send_action_goal" in message
-    assert "does not exist" in message  # the bridge's own answer is quoted
-    assert time.monotonic() - began < 10.0  # not a goal timeout per move
+    assert "this is a ROS 1 bridge (rosapi lists ROS 1 types" in message and "use backend=ros" in message
+    assert time.monotonic() - began < 5.0  # at once: not the 10 s wait for a server that cannot come
+
+
+def test_a_ros1_actionlib_server_named_like_nav2s_action_is_not_taken_for_it(world: World) -> None:
+    """rosapi 0.11's guessed action_servers list would name it (its goals would be ignored); its topic types say
+    it is an actionlib server."""
+    topics = EmulatorTopics(ros1_actions={"/navigate_to_pose": "target_pose"},
+                            action_types={"/navigate_to_pose": "move_base_msgs/MoveBaseAction"})  # fmt: skip
+    emu = emulator(world, bridge="ros1", topics=topics)
+    try:
+        with pytest.raises(RobotUnavailable, match=r"/navigate_to_pose there is a ROS 1 actionlib server"):
+            backend(world, emu, "ros_nav2", scan_type="sensor_msgs/LaserScan",
+                    pose_type="geometry_msgs/PoseWithCovarianceStamped")  # fmt: skip
+    finally:
+        emu.stop()
+
+
+def test_the_ros1_emulator_answers_action_servers_as_rosapi_0_11_guesses(world: World) -> None:
+    """From topic names alone, the last server found listed again after each top-level topic that follows it."""
+    from sim2real.robots.ros import rosapi
+    from sim2real.robots.ros.link import Backoff, RosbridgeLink
+
+    emu = emulator(world, bridge="ros1")
+    link = RosbridgeLink("127.0.0.1", emu.port, 2.0, Backoff(0.1, 2.0, 0.2, 1.0))
+    try:
+        link.connect()
+        reply = rosapi.call(link, "/rosapi/action_servers", 2.0)
+    finally:
+        link.close()
+        emu.stop()
+    assert reply is not None and reply.ok
+    servers = reply.values["action_servers"]
+    assert servers[0] == "/global_planner_node_action" and servers.count("/move_base") >= 3
 
 
 def test_nav2_action_server_missing_is_named(world: World) -> None:
     emu = emulator(world, bridge="ros2", topics=EmulatorTopics(ros2_actions={}))
     try:
-        with pytest.raises(RobotUnavailable, match=r"no action server /navigate_to_pose \(the bridge lists \[\]\)"):
+        with pytest.raises(
+            RobotUnavailable, match=r"no action server /navigate_to_pose \(the bridge lists ROS 2 actions \[\]\)"
+        ):
             backend(world, emu, "ros_nav2", connect_timeout_s=0.5)
     finally:
         emu.stop()
 
 
-def test_a_bridge_refusing_the_goal_type_stops_with_its_words(world: World) -> None:
-    """rosbridge 2.x answers a goal it cannot send with result false and its error: that text reaches the user
-    (it used to be dropped: every move waited goal_timeout_s and failed, and the run exited 0)."""
+def test_nav2_with_another_action_type_is_refused_at_once(world: World) -> None:
     emu = emulator(world, bridge="ros2")
-    ros = backend(world, emu, "ros_nav2", action_type="nav2_msgs/action/NavigateToPos")
     try:
-        with pytest.raises(RobotUnavailable, match="NavigateToPos is not a valid type string"):
+        with pytest.raises(RobotUnavailable, match=r"backend.action_type = nav2_msgs/action/NavigateThroughPoses, but"):
+            backend(world, emu, "ros_nav2", action_type="nav2_msgs/action/NavigateThroughPoses")
+    finally:
+        emu.stop()
+
+
+def test_a_bridge_refusing_the_goal_stops_with_its_words(world: World) -> None:
+    """rosbridge 2.x answers a goal it cannot send with result false and its error: that text reaches the user
+    (it used to be dropped: every move waited goal_timeout_s and failed, and the run exited 0). Here Nav2's action
+    server goes away after the check."""
+    emu = emulator(world, bridge="ros2")
+    ros = backend(world, emu, "ros_nav2")
+    try:
+        emu.topics.ros2_actions = {}
+        with pytest.raises(RobotUnavailable, match="No action server available"):
             ros.move_to(cell_pose(world, 0, 1))
     finally:
         ros.close()

@@ -10,7 +10,10 @@ It serves what :class:`~sim2real.robots.ros.backend.RosBackend` uses on a real r
 * ROS 2 actions through rosbridge 2.x ops (``send_action_goal``, ``cancel_action_goal``, ``action_feedback``,
   ``action_result``) for Nav2's ``/navigate_to_pose``.
 
-* rosapi's ``/rosapi/topics`` (topic names and types) and, on a ROS 2 bridge, ``/rosapi/action_servers``.
+* rosapi's ``/rosapi/topics`` (topic names and types; on ROS 2 with the actions' hidden ``<action>/_action/*``
+  topics) and ``/rosapi/action_servers``: on ROS 2 the action servers, on ROS 1 what rosapi 0.11 guesses from the
+  topic names (:func:`rosapi_ros1_action_servers`: any namespace with the five actionlib topics, listed again after
+  every top-level topic that follows it).
 
 A client subscribing with a ROS 2 type name (``pkg/msg/Type``) gets ROS 2 stamps (``sec``, ``nanosec``).
 ``bridge`` picks which rosbridge it is: ``any`` (the default) serves every interface above and takes any type
@@ -196,6 +199,10 @@ class RobotEmulator:
         finally:
             self.stop()
 
+    def active_goals(self) -> list[str]:
+        """Ids of the goals the navigation stack is working on now (pending or active)."""
+        return [g.goal_id for g in list(self._goals.values()) if g.status in (m.PENDING, m.ACTIVE)]
+
     def drop_connections(self, down_s: float = 0.0) -> None:
         """Cut every client connection now (as a Wi-Fi drop does) and refuse new ones for ``down_s`` seconds."""
         if self._loop is not None:
@@ -339,13 +346,28 @@ class RobotEmulator:
             return f"Tried to register topic {topic} with type {type_name} but it is already established with {known}"
         return ""
 
+    def _rosapi_topics(self, client: _Client) -> dict[str, str]:
+        """Topic -> type as this bridge's rosapi lists them: ROS 1 spellings on ROS 1, ROS 2 ones (with the hidden
+        action topics) on ROS 2."""
+        listed = self._listed_topics(client)
+        if self.bridge == "ros1":
+            return listed | {"/rosout": "rosgraph_msgs/Log", "/rosout_agg": "rosgraph_msgs/Log"}
+        spelled = {topic: _ros2_spelling(type_name) for topic, type_name in listed.items()}
+        for action in self.topics.ros2_actions:
+            action_type = self.topics.action_types.get(action, "")
+            spelled[f"{action}/_action/status"] = "action_msgs/msg/GoalStatusArray"
+            spelled[f"{action}/_action/feedback"] = f"{action_type}_FeedbackMessage"
+        return spelled
+
     def _rosapi(self, client: _Client, service: str) -> tuple[bool, Any]:
         """(result, values) of a rosapi call; other services do not exist here."""
         if service == "/rosapi/topics":
-            listed = self._listed_topics(client)
-            spell = (lambda name: name) if self.bridge == "ros1" else _ros2_spelling
-            return True, {"topics": list(listed), "types": [spell(v) for v in listed.values()]}
-        if service == "/rosapi/action_servers" and self.bridge != "ros1":
+            listed = self._rosapi_topics(client)
+            return True, {"topics": list(listed), "types": list(listed.values())}
+        if service == "/rosapi/action_servers":
+            if self.bridge == "ros1":
+                guessed = rosapi_ros1_action_servers(list(self._rosapi_topics(client)))
+                return True, {"action_servers": guessed}
             return True, {"action_servers": list(self.topics.ros2_actions)}
         return False, f"Service {service} does not exist"
 
@@ -523,6 +545,30 @@ class RobotEmulator:
             ]
             msg = {"header": m.header_msg(stamp, ""), "status_list": recent}
             self._publish(f"{action}/status", lambda _t, msg=msg: msg)
+
+
+def rosapi_ros1_action_servers(topics: list[str]) -> list[str]:
+    """What rosapi 0.11 (ROS 1) answers for ``/rosapi/action_servers``: a guess from topic names alone.
+
+    Walking the topics in sorted order, a namespace whose ``cancel``, ``feedback``, ``goal``, ``result`` and
+    ``status`` topics have all been seen counts as an action server, whatever their types; and it is listed once
+    more after each following topic with fewer than three name parts (``/rosout``, ``/scan``), until a topic of
+    another namespace comes: ``/move_base`` is typically listed three times.
+    """
+    wanted = ("cancel", "feedback", "goal", "result", "status")
+    servers: list[str] = []
+    namespace, seen = "", set[str]()
+    for topic in sorted(topics):
+        parts = topic.split("/")
+        if len(parts) >= 3:
+            here = "/".join(parts[:-1])
+            if here != namespace:
+                namespace, seen = here, set()
+            if parts[-1] in wanted:
+                seen.add(parts[-1])
+        if len(seen) == len(wanted):
+            servers.append(namespace)
+    return servers
 
 
 def _plain(type_name: str) -> str:

@@ -5,10 +5,10 @@ ROS 1 actions are spoken on their topics directly (``<action>/goal``, ``/cancel`
 message on creation, and after a cancel it can report PREEMPTING while the terminal status sits in the result
 message, which it drops. Subscribing to ``<action>/result`` gives the true final status. ROS 2 goals go through
 ``roslibpy.ActionClient`` (rosbridge 2.x ``send_action_goal`` / ``cancel_action_goal``); whether the bridge serves
-the action at all is asked from rosapi (``/rosapi/action_servers``) before the first goal, because a bridge without
-ROS 2 action support ignores the goal (it logs "Unknown operation: send_action_goal") and a goal would just time
-out. What rosbridge answers instead of a result ("No action server available", "... is not a valid type string")
-is kept as the result's text.
+the action at all, with the configured type, is read from rosapi's topic types before the first goal
+(:func:`~sim2real.robots.ros.rosapi.ros2_action_problem`), because a bridge without ROS 2 action support ignores the
+goal (it logs "Unknown operation: send_action_goal") and a goal would just time out. What rosbridge answers instead
+of a result ("No action server available", "... is not a valid type string") is kept as the result's text.
 None of the navigation stacks times out on its own: every wait here is bounded by the caller's timeout. Goal ids
 are random (uuid4): unique across runs and processes, and no draw from the seeded generators.
 """
@@ -178,23 +178,23 @@ class Nav2Navigator:
         self.client = roslibpy.ActionClient(ros, self.params.action_name, self.params.action_type)
 
     def wait_for_server(self, timeout_s: float) -> str:
-        """ "" once rosapi lists the action; else why not (no ROS 2 action support, no such server)."""
+        """ "" once rosapi's topic types show the action served with the configured type; else why not (at once for
+        a ROS 1 bridge or a wrong type, after ``timeout_s`` seconds for a server that is not there)."""
         deadline = time.monotonic() + timeout_s
+        name, action_type = self.params.action_name, self.params.action_type
         while True:
             remaining = max(deadline - time.monotonic(), 0.05)
-            reply = rosapi.action_servers(self.link, min(remaining, 3.0))
-            if reply is not None and not reply.ok:
-                return (
-                    f"the bridge cannot list ROS 2 action servers ({rosapi.ACTION_SERVERS_SERVICE}: {reply.values}): "
-                    "backend.navigation = nav2 needs a ROS 2 rosbridge_server >= 2.0 (action support) with rosapi; "
-                    "a ROS 1 or older bridge ignores its goals ('Unknown operation: send_action_goal')"
-                )
-            if reply is not None and self.params.action_name in reply.values:
-                return ""
+            listed = rosapi.topic_types(self.link, min(remaining, 3.0))
+            why, may_come = ("", True) if listed is None else rosapi.ros2_action_problem(name, action_type, listed)
+            if listed is not None and (not why or not may_come):
+                return why
             if time.monotonic() >= deadline:
-                if reply is None:
-                    return f"rosapi did not answer {rosapi.ACTION_SERVERS_SERVICE} within {timeout_s} s"
-                return f"no action server {self.params.action_name} (the bridge lists {reply.values}): is Nav2 running?"
+                if listed is None:
+                    return (
+                        f"rosapi did not answer {rosapi.TOPICS_SERVICE} within {timeout_s} s: backend.navigation = "
+                        "nav2 checks the action server through rosapi (started with rosbridge_server)"
+                    )
+                return why
             time.sleep(0.2)
 
     def send(self, target: dict[str, Any]) -> GoalHandle:

@@ -2,9 +2,15 @@
 
 rosbridge_suite answers a bad request only in its own log ("Unknown operation: send_action_goal",
 "sensor_msgs/msg/LaserScan is not a valid type string"): a subscription with a wrong type simply stays silent. So
-the backend asks rosapi which topics (and ROS 2 action servers) exist and compares their types with its own
-configuration before the first move, turning a silent mismatch into an error that names the key. A bridge without
-rosapi is not checked (the backend's own bounded waits still catch what is missing).
+the backend asks rosapi which topics exist and compares their types with its own configuration before the first
+move, turning a silent mismatch into an error that names the key. A bridge without rosapi is not checked (the
+backend's own bounded waits still catch what is missing).
+
+Actions are checked through their topics' types too: a ROS 1 action server publishes ``<action>/status``
+(``actionlib_msgs/GoalStatusArray``), a ROS 2 one the hidden ``<action>/_action/status``
+(``action_msgs/msg/GoalStatusArray``) and ``<action>/_action/feedback`` (``<pkg>/action/<Name>_FeedbackMessage``).
+rosapi's ``/rosapi/action_servers`` is not used: on ROS 1 (rosapi 0.11) it guesses servers from topic names alone,
+whatever their types, and lists some several times.
 """
 
 from __future__ import annotations
@@ -18,7 +24,6 @@ import roslibpy
 from sim2real.robots.ros.link import RosbridgeLink
 
 TOPICS_SERVICE = "/rosapi/topics"  # ROS 1 and ROS 2 rosapi: {topics: [...], types: [...]}
-ACTION_SERVERS_SERVICE = "/rosapi/action_servers"  # ROS 2 rosapi of rosbridge >= 2.0: {action_servers: [...]}
 
 
 @dataclass(frozen=True)
@@ -59,15 +64,6 @@ def topic_types(link: RosbridgeLink, timeout_s: float) -> dict[str, str] | None:
     return dict(zip(reply.values.get("topics", []), reply.values.get("types", []), strict=False))
 
 
-def action_servers(link: RosbridgeLink, timeout_s: float) -> ServiceReply | None:
-    """rosapi's ROS 2 action servers (``values``: list of names when ok, the bridge's error text when not)."""
-    reply = call(link, ACTION_SERVERS_SERVICE, timeout_s)
-    if reply is None or not reply.ok:
-        return reply
-    values = reply.values.get("action_servers", []) if hasattr(reply.values, "get") else []
-    return ServiceReply(True, [str(v) for v in values])
-
-
 def plain_type(type_name: str) -> str:
     """``pkg/msg/Name`` or ``pkg/action/Name`` -> ``pkg/Name`` (ROS 2 names with the ROS 1 spelling)."""
     parts = type_name.strip("/").split("/")
@@ -93,3 +89,43 @@ def type_mismatch(key: str, wanted: str, topic: str, listed: dict[str, str]) -> 
             "ros_roborts)"
         )
     return ""
+
+
+def is_ros1_listing(listed: dict[str, str]) -> bool:
+    """Whether ``listed`` (:func:`topic_types`) comes from a ROS 1 bridge: every type in the ROS 1 spelling
+    ``pkg/Name`` (ROS 2 rosapi lists ``pkg/msg/Name``)."""
+    return bool(listed) and all(len(t.strip("/").split("/")) == 2 for t in listed.values())
+
+
+def ros2_action_problem(action_name: str, action_type: str, listed: dict[str, str]) -> tuple[str, bool]:
+    """Why the bridge serves no ROS 2 action ``action_name`` of ``action_type`` ("" when it does), and whether
+    waiting could help (False: the bridge is of the wrong kind or the type is wrong; True: not there yet).
+
+    ``listed`` is :func:`topic_types`.
+    """
+    status, feedback = f"{action_name}/_action/status", f"{action_name}/_action/feedback"
+    wanted_feedback = f"{action_type}_FeedbackMessage"
+    if is_ros1_listing(listed):
+        ros1 = listed.get(f"{action_name}/status", "")
+        what = f"; {action_name} there is a ROS 1 actionlib server ({action_name}/status is {ros1})" if ros1 else ""
+        example = next(iter(listed.values()))
+        return (
+            f"this is a ROS 1 bridge (rosapi lists ROS 1 types such as {example}){what}: backend.navigation = nav2 "
+            "needs a ROS 2 rosbridge_server >= 2.0 (action support) with Nav2; a ROS 1 robot runs move_base or "
+            "RoboRTS: use backend=ros or backend=ros_roborts",
+            False,
+        )
+    if listed.get(status) == "action_msgs/msg/GoalStatusArray":
+        have = listed.get(feedback)
+        if have is not None and have != wanted_feedback:
+            served = have.removesuffix("_FeedbackMessage")
+            return f"backend.action_type = {action_type}, but the robot serves {action_name} as {served}", False
+        return "", False
+    if action_name + "/status" in listed:
+        return (
+            f"{action_name} is a ROS 1 actionlib server ({action_name}/status is {listed[action_name + '/status']}), "
+            "not a ROS 2 action: backend.navigation = nav2 cannot send it goals",
+            False,
+        )
+    servers = sorted(t.removesuffix("/_action/status") for t in listed if t.endswith("/_action/status"))
+    return f"no action server {action_name} (the bridge lists ROS 2 actions {servers}): is Nav2 running?", True
