@@ -1,6 +1,11 @@
 """Bad overrides stop sim2real-train before anything runs: non-zero exit, the key named, nothing written."""
 
+import os
+
 import pytest
+
+#: one thread more than the bound: harmless if it were accepted (a value that exhausts threads never is tested)
+TOO_MANY_THREADS = 4 * (os.cpu_count() or 1) + 1
 
 BAD_OVERRIDES = [
     ("algo.lr=-0.1", "algo.lr"),
@@ -21,6 +26,9 @@ BAD_OVERRIDES = [
     ("arena.cell_size=-1", "arena.cell_size"),
     ("detection.min_points=1", "detection.min_points"),
     ("torch_threads=0", "torch_threads"),
+    (f"torch_threads={TOO_MANY_THREADS}", f"torch_threads = {TOO_MANY_THREADS} must be at most"),
+    ("algo.lr=1e308", "algo.lr = 1e+308 must be at most 1 (larger Adam steps overflow"),
+    ("algo.lr=2", "algo.lr = 2.0 must be at most 1"),
     ("output.progress=maybe", "output.progress"),
     # NaN and inf pass "x <= 0" checks: refused everywhere a number must be finite, naming the full key
     ("algo.lr=nan", "algo.lr = nan must be a finite number"),

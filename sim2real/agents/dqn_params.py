@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from sim2real.core.checks import at_least, non_negative, positive, require, within
+from sim2real.core.checks import at_least, at_most, non_negative, positive, require, within
+
+#: largest learning rate accepted: Adam moves each weight by about lr per step, and far larger steps overflow
+MAX_LEARNING_RATE = 1.0
 
 
 @dataclass
@@ -41,6 +44,7 @@ class DQNParams:
         for key in ("eps_train", "eps_test", "gamma"):
             within(f"algo.{key}", getattr(self, key), 0.0, 1.0)
         positive("algo.lr", self.lr)
+        at_most("algo.lr", self.lr, MAX_LEARNING_RATE, why="larger Adam steps overflow the float32 weights")
         for key in ("buffer_size", "batch_size", "learning_starts"):
             at_least(f"algo.{key}", getattr(self, key), 1)
         for key in ("updates_per_step", "target_update_freq"):

@@ -51,6 +51,11 @@ def at_least(
     )
 
 
+def at_most(key: str, value: float, high: float, *, why: str = "", error: type[ValueError] = ValueError) -> None:
+    """``value <= high``; ``why`` (optional) says what goes wrong above it."""
+    require(value <= high, f"{key} = {value} must be at most {high:g}{f' ({why})' if why else ''}", error=error)
+
+
 def within(
     key: str,
     value: float,

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import StrEnum
 
-from sim2real.core.checks import as_choice, at_least, non_negative, one_of, positive, require, within
+from sim2real.core.checks import as_choice, at_least, at_most, non_negative, one_of, positive, require, within
 
 
 class Relaxation(StrEnum):
@@ -58,6 +58,8 @@ class StartDistribution(StrEnum):
     task = "task"
 
 
+#: largest learning rate accepted (model and policy): Adam moves each weight by about lr per step
+MAX_LEARNING_RATE = 1.0
 #: ``algo.compile`` (a string, as YAML reads ``true`` / ``false`` as booleans)
 COMPILE_MODES = ("auto", "true", "false")
 #: the fields each range rule applies to
@@ -206,6 +208,8 @@ class PilcoParams:
             require(len(sizes) >= 1 and min(sizes) >= 1, f"algo.{key} = {sizes} must be positive layer sizes")
         for key in _POSITIVE:
             positive(f"algo.{key}", getattr(self, key))
+        for key in ("model_lr", "policy_lr"):
+            at_most(f"algo.{key}", getattr(self, key), MAX_LEARNING_RATE, why="larger Adam steps overflow the weights")
         positive("algo.logit_bound", self.logit_bound, optional=True)
         at_least("algo.cmaes_popsize", self.cmaes_popsize, 2, optional=True)
         at_least("algo.horizon", self.horizon, 1, optional=True)

@@ -14,6 +14,7 @@ CLI runs them by building every parameter object before anything is written.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from enum import StrEnum
 from importlib.resources import files
@@ -23,7 +24,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, OmegaConf
 
 from sim2real.agents.registry import ALGORITHMS, params_class
-from sim2real.core.checks import at_least, non_negative, one_of, require
+from sim2real.core.checks import at_least, at_most, non_negative, one_of, require
 from sim2real.envs.gym_task import TaskParams, run_labels
 from sim2real.robots.ros.params import RosParams
 from sim2real.robots.sim import SimParams
@@ -101,6 +102,17 @@ class TransferSection:
 MAX_SEED = 2**32 - 1
 
 
+def max_torch_threads() -> int:
+    """The most torch threads a run may ask for: four per core of this machine (more only thrash, and a huge
+    number exhausts the machine's thread limit for every process on it)."""
+    return 4 * (os.cpu_count() or 1)
+
+
+def check_torch_threads(value: int) -> None:
+    at_least("torch_threads", value, 1)
+    at_most("torch_threads", value, max_torch_threads(), why=f"4 per core of this machine's {os.cpu_count()} cores")
+
+
 @dataclass
 class TrainConfig:
     """The primary config of ``sim2real-train`` (``conf/config.yaml``)."""
@@ -123,7 +135,7 @@ class TrainConfig:
     algo: Any = MISSING
 
     def __post_init__(self) -> None:
-        at_least("torch_threads", self.torch_threads, 1)
+        check_torch_threads(self.torch_threads)
         require(
             0 <= self.seed <= MAX_SEED,
             f"seed = {self.seed} must lie in 0..{MAX_SEED} (numpy and tianshou take 32-bit seeds)",
@@ -141,6 +153,9 @@ class EvalAppConfig:
     torch_threads: int = 1
     torch_flush_denormal: bool = True
     backend: Any = MISSING
+
+    def __post_init__(self) -> None:
+        check_torch_threads(self.torch_threads)
 
 
 def packaged_options(group: str) -> list[str]:

@@ -6,10 +6,10 @@ is F + ``map_offset`` (RoboRTS' ICRA 2019 map: + (0.10, 0.10) m). Every pose the
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from enum import StrEnum
 
-from sim2real.core.checks import at_least, non_negative, one_of, positive, within
+from sim2real.core.checks import at_least, at_most, non_negative, one_of, positive, within
 from sim2real.sensing.lidar import LidarSpec
 
 
@@ -31,6 +31,10 @@ class GoalYaw(StrEnum):
 
 
 POSE_TYPES: tuple[str, ...] = ("PoseWithCovarianceStamped", "PoseStamped")
+#: longest wait, sleep or budget of the backend, seconds: every wait is bounded, and one of an hour is already a hang
+MAX_WAIT_S = 3600.0
+#: most retries of a goal or of the drive to the start
+MAX_RETRIES = 100
 
 
 @dataclass
@@ -167,6 +171,10 @@ class RosParams:
             positive(f"backend.{key}", getattr(self, key))
         for key in ("goal_retries", "reset_retries", "settle_s", "pose_after_finish_s", "reconnect_budget_s"):
             non_negative(f"backend.{key}", getattr(self, key))
+        for key in [f.name for f in fields(self) if f.name.endswith("_s")]:
+            at_most(f"backend.{key}", getattr(self, key), MAX_WAIT_S, why="a longer wait looks like a hang")
+        for key in ("goal_retries", "reset_retries"):
+            at_most(f"backend.{key}", getattr(self, key), MAX_RETRIES)
         non_negative("backend.reset_tolerance_m", self.reset_tolerance_m)
         at_least("backend.reconnect_factor", self.reconnect_factor, 1)
         within("backend.min_valid_ranges", self.min_valid_ranges, 0.0, 1.0)
