@@ -16,7 +16,6 @@ from sim2real.world.build import ArenaParams
 from sim2real.world.grid import Grid
 
 
-
 def rosmap(**extra) -> dict:
     return {**preset("arena", "rosmap"), "map_yaml": str(SHARED_MAP), **extra}
 
@@ -107,8 +106,9 @@ def test_the_real_map_through_sim2real_train_in_both_cases_sim_and_twin_with_and
     """What a user runs: arena=rosmap arena.map_yaml=<the RoboRTS map> through the CLI. Its gap used to crash in
     set-up (the gap's navigation grid lost the map's grid slack: 4 x 7 cells against the nominal 5 x 8)."""
     sweep = tmp_path / "sweep"
-    args = ["-m", "arena=rosmap", f"arena.map_yaml={SHARED_MAP}", "case=1v1,1v2", "backend=sim,twin", "gap=none,mild",
-            "algo=random", "train.episodes=1", "eval.episodes=1", "output.progress=false", f"hydra.sweep.dir={sweep}"]  # fmt: skip
+    args = ["-m", "arena=rosmap", f"arena.map_yaml={SHARED_MAP}", "case=1v1,1v2", "backend=sim,twin",
+            "gap=none,mild", "algo=random", "train.episodes=1", "eval.episodes=1", "output.progress=false",
+            f"hydra.sweep.dir={sweep}"]  # fmt: skip
     assert train_cli(args) == 0
     jobs = sorted(p for p in sweep.iterdir() if p.is_dir() and (p / "episodes.csv").is_file())
     assert len(jobs) == 8
