@@ -36,5 +36,9 @@ hydra:
   job:
     chdir: false
   callbacks:
-    run_dir_guard:  # refuses a run or sweep dir that holds runs before Hydra writes into it; reports refused jobs
+    run_dir_guard:  # refuses a run or sweep dir that cannot be claimed before Hydra writes into it; reports skipped jobs
       _target_: sim2real.apps.guard.RunDirGuard
+  job_logging:
+    handlers:
+      file:  # train.log; a failed write (a full disk) is reported once, the console keeps every line
+        class: sim2real.apps.logfile.RunLogHandler

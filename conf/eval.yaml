@@ -25,3 +25,11 @@ hydra:
     subdir: ${hydra.job.num}_${sim2real_run_label:${run}}_on_${backend.name}_gap-${backend.gap.name}
   job:
     chdir: false
+  callbacks:
+    run_dir_guard:  # refuses a run dir that cannot be claimed before Hydra writes into it; reports skipped jobs
+      _target_: sim2real.apps.guard.RunDirGuard
+      program: sim2real-eval
+  job_logging:
+    handlers:
+      file:  # a failed write (a full disk) is reported once, the console keeps every line
+        class: sim2real.apps.logfile.RunLogHandler

@@ -100,7 +100,8 @@ def test_one_bad_job_of_a_sweep_is_reported_and_the_others_run(train_cli, tmp_pa
     args = ["-m", "algo=random", "train.episodes=1", "eval.episodes=0", "seed=0,-1,1", f"hydra.sweep.dir={sweep}"]
     assert train_cli(args) == 2
     err = capsys.readouterr().err
-    assert "1 job(s) of the sweep were refused" in err and "job 1 (" in err and "seed = -1 must lie in" in err
+    assert "1 job(s) of this sweep were skipped (job(s) 0, 2 ran)" in err
+    assert "job 1 (" in err and "seed = -1 must lie in" in err
     jobs = sorted(p.name for p in sweep.iterdir() if p.is_dir())
     assert jobs == ["0_random_1v2_sim_s0", "2_random_1v2_sim_s1"]  # the refused job left nothing behind
     assert all(len(pd.read_csv(sweep / job / "episodes.csv")) == 1 for job in jobs)
@@ -199,3 +200,34 @@ def test_rosmap_without_a_map_is_refused(run_train, tmp_path) -> None:
     assert result.returncode == 2
     assert "arena.map_yaml must be given: arena=rosmap needs arena.map_yaml=<value>" in result.stderr
     assert not (tmp_path / "run").exists()
+
+
+def test_a_sweep_reports_its_own_jobs_beside_a_sweep_running_into_the_same_dir(train_cli, tmp_path, capsys) -> None:
+    """Two sweeps into one sweep dir: a job dir held by the other sweep's process is skipped and reported, the other
+    jobs run, and the other sweep's notes are neither reported nor removed (they used to be mixed up: one sweep
+    exited 2 listing a job it ran, the other exited 0)."""
+    sweep = tmp_path / "sweep"
+    held = sweep / "1_random_1v2_sim_s1"
+    held.mkdir(parents=True)
+    others = sweep / ".sweep_jobs" / "otherhost-1-1"
+    others.mkdir(parents=True)
+    (others / "000002.skipped.txt").write_text("job 2 of the other sweep\n")
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time; from pathlib import Path; "
+         "from sim2real.experiment.runner.rundir import hold_run_dir\n"
+         "with hold_run_dir(Path(sys.argv[1])):\n    print('held', flush=True); time.sleep(120)", str(held)],
+        stdout=subprocess.PIPE, text=True, env=subprocess_env(),
+    )  # fmt: skip
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        args = ["-m", "algo=random", "train.episodes=1", "eval.episodes=0", "seed=0,1,2", f"hydra.sweep.dir={sweep}"]
+        assert train_cli(args) == 2
+    finally:
+        holder.kill()
+        holder.wait(timeout=10)
+    err = capsys.readouterr().err
+    assert "1 job(s) of this sweep were skipped (job(s) 0, 2 ran)" in err
+    assert f"job 1 (algo=random train.episodes=1 eval.episodes=0 seed=1): refused: {held} is in use" in err
+    assert "the other sweep" not in err and (others / "000002.skipped.txt").is_file()
+    assert [len(pd.read_csv(sweep / job / "episodes.csv")) for job in ("0_random_1v2_sim_s0", "2_random_1v2_sim_s2")]
+    assert not (held / "episodes.csv").exists()

@@ -112,8 +112,16 @@ def test_sim2real_eval_errors(eval_cli, tmp_path, capsys):
     assert eval_cli(["backend=twin"]) == 2
     assert "run=<the trained run dir> is required" in capsys.readouterr().err
     assert eval_cli([f"run={tmp_path}", f"hydra.run.dir={tmp_path / 'out'}"]) == 2
-    assert "is missing (not a sim2real-train run)" in capsys.readouterr().err
+    assert "config.yaml does not exist (not a sim2real-train run dir)" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+    assert eval_cli(["run=nope"]) == 2  # the default run dir: outputs/eval/<date>/<time>_...
+    assert f"run=nope: {tmp_path / 'nope'} does not exist" in capsys.readouterr().err
+    assert not (tmp_path / "outputs").exists()  # no empty dated folders either
+    (tmp_path / "garbage" / ".hydra").mkdir(parents=True)
+    (tmp_path / "garbage" / ".hydra" / "config.yaml").write_bytes(b"\xff\xfe: [unclosed")
+    assert eval_cli([f"run={tmp_path / 'garbage'}"]) == 2
+    assert "config.yaml is not a readable sim2real config (not YAML" in capsys.readouterr().err
+    assert not (tmp_path / "outputs").exists()
 
 
 def test_a_folder_of_runs_gives_the_one_with_the_same_algo_case_and_seed(tmp_path):

@@ -25,13 +25,14 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from sim2real.apps.launch import CONFIG_ERROR_EXIT, ROBOT_UNAVAILABLE_EXIT, launch
+from sim2real.apps.guard import discard_hydra_leftovers
+from sim2real.apps.launch import CONFIG_ERROR_EXIT, run_fresh
+from sim2real.apps.signals import stop_signals
+from sim2real.core.stopping import stop_reason
 from sim2real.experiment.config.schema import TrainConfig, TransferMode, TransferSection, register_configs
 from sim2real.experiment.factory import RunSetupError
 from sim2real.experiment.runformat.layout import RunDir
-from sim2real.experiment.runner.rundir import RunDirInUse, discard_unrecorded, recorded_run
-from sim2real.experiment.runner.transfer import run_config
-from sim2real.robots.base import RobotUnavailable
+from sim2real.experiment.runner.transfer import config_problem, run_config
 
 LABEL_RESOLVER = "sim2real_run_label"
 
@@ -57,7 +58,7 @@ def evaluation_config(cfg: DictConfig) -> DictConfig:
     source = Path(str(cfg.run)).expanduser().resolve()
     saved = run_config(source)
     if saved is None:
-        raise RunSetupError(f"run={cfg.run}: {source / '.hydra' / 'config.yaml'} is missing (not a sim2real-train run)")
+        raise RunSetupError(f"run={cfg.run}: {config_problem(source)}")
     merged = OmegaConf.merge(OmegaConf.structured(TrainConfig), OmegaConf.create(saved))
     merged.backend = cfg.backend
     merged.eval = cfg.eval
@@ -79,37 +80,20 @@ def _fail(message: str, kind: str = "configuration error") -> NoReturn:
     sys.exit(CONFIG_ERROR_EXIT)
 
 
-def _discard(run_dir: Path) -> None:
-    """Remove what an evaluation that could not start wrote (as sim2real-train does), while it recorded nothing."""
-    if recorded_run(run_dir):
-        return
-    for name in (".hydra/eval.yaml", f"{HydraConfig.get().job.name}.log"):
-        (run_dir / name).unlink(missing_ok=True)
-    discard_unrecorded(run_dir)
-
-
 @hydra.main(version_base="1.3", config_path="pkg://sim2real.conf", config_name="eval")
 def _hydra_main(cfg: DictConfig) -> None:
-    from sim2real.experiment.runner.run import CannotResume, RunExists
-
     run_dir = Path(HydraConfig.get().runtime.output_dir)
-    try:
+
+    def config() -> DictConfig:
         merged = evaluation_config(cfg)
         config_yaml = RunDir(run_dir).config_yaml
         if config_yaml.is_file():  # Hydra's composed eval config, kept beside the run's config
             os.replace(config_yaml, config_yaml.with_name("eval.yaml"))
         OmegaConf.save(merged, config_yaml, resolve=True)
-        code = launch(merged, run_dir, resume=False, program="sim2real-eval")
-    except (RunDirInUse, RunExists, CannotResume) as err:  # another run's dir: touch nothing
-        _fail(str(err), "refused")
-    except RunSetupError as err:
-        _discard(run_dir)
-        _fail(str(err))
-    except RobotUnavailable as err:
-        _discard(run_dir)
-        print(f"sim2real-eval: the robot is unavailable (while setting up): {err}", file=sys.stderr)
-        code = ROBOT_UNAVAILABLE_EXIT
-    if code:
+        return merged
+
+    own_files = (".hydra/eval.yaml", f"{HydraConfig.get().job.name}.log")
+    if code := run_fresh(config, run_dir, program="sim2real-eval", extra_files=own_files):
         sys.exit(code)
 
 
@@ -123,7 +107,14 @@ def main() -> None:
     register_configs()
     if not OmegaConf.has_resolver(LABEL_RESOLVER):
         OmegaConf.register_new_resolver(LABEL_RESOLVER, run_label)
-    _hydra_main()
+    with stop_signals("sim2real-eval"):
+        try:
+            _hydra_main()
+        except KeyboardInterrupt as err:  # a stop signal in Hydra's own work, before or after the run
+            reason, code = stop_reason(err)
+            discard_hydra_leftovers()
+            print(f"sim2real-eval: {reason}", file=sys.stderr)
+            sys.exit(code)
 
 
 if __name__ == "__main__":

@@ -25,28 +25,42 @@ from typing import NoReturn
 import hydra
 import yaml
 from hydra.core.hydra_config import HydraConfig
-from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
-from sim2real.apps.guard import record_refused_job
-from sim2real.apps.launch import CONFIG_ERROR_EXIT, ROBOT_UNAVAILABLE_EXIT, launch
+from sim2real.apps.guard import discard_hydra_leftovers
+from sim2real.apps.launch import CONFIG_ERROR_EXIT, STOPPED_EXIT, launch, run_fresh
+from sim2real.apps.logfile import RunLogHandler
+from sim2real.apps.signals import stop_signals
+from sim2real.core.stopping import stop_reason
 from sim2real.experiment.config.schema import TrainConfig, register_configs
 from sim2real.experiment.factory import RunSetupError
 from sim2real.experiment.runformat.layout import RunDir
-from sim2real.experiment.runner.rundir import RunDirInUse, discard_unrecorded, hold_run_dir
+from sim2real.experiment.runner.run import CannotResume
+from sim2real.experiment.runner.rundir import RunDirRefused, claim_run_dir
 from sim2real.robots.base import RobotUnavailable
 
 log = logging.getLogger("sim2real.train")
 
 #: keys that ``resume=<run dir>`` may override (they change what is printed, not what is computed)
 RESUME_OVERRIDABLE = ("output.", "torch_threads", "torch_flush_denormal")
-
-
-def _robot_unavailable(err: RobotUnavailable, run_dir: Path | None) -> int:
-    then = f"; then: sim2real-train resume={run_dir}" if run_dir else "; nothing was recorded"
-    print(f"sim2real-train: the robot is unavailable (while setting up): {err}{then}", file=sys.stderr)
-    return ROBOT_UNAVAILABLE_EXIT
+#: a real robot's connection keys, which ``resume=`` may change too (a robot back on another address, a slower
+#: network): where the robot is and how long to wait for it, never what the run learns
+RESUME_CONNECTION_KEYS = tuple(
+    f"backend.{key}"
+    for key in (
+        "host",
+        "port",
+        "connect_timeout_s",
+        "reconnect_initial_s",
+        "reconnect_factor",
+        "reconnect_max_s",
+        "reconnect_budget_s",
+        "scan_timeout_s",
+        "pose_timeout_s",
+        "cancel_timeout_s",
+    )
+)
 
 
 def _fail(message: str, kind: str = "configuration error") -> NoReturn:
@@ -70,38 +84,13 @@ def _absolute_map_path(cfg: DictConfig, run_dir: Path) -> None:
         OmegaConf.save(stored, saved)
 
 
-def _refuse_job(message: str, run_dir: Path) -> None:
-    """One job of a ``-m`` sweep cannot run: report it, leave nothing behind, let the other jobs run."""
-    hydra_cfg = HydraConfig.get()
-    where = f"job {hydra_cfg.job.num} ({' '.join(hydra_cfg.overrides.task)})"
-    print(f"sim2real-train: configuration error: {where}: {message}; the other jobs run", file=sys.stderr)
-    record_refused_job(Path(hydra_cfg.sweep.dir), int(hydra_cfg.job.num), f"{where}: {message}")
-
-
 @hydra.main(version_base="1.3", config_path="pkg://sim2real.conf", config_name="config")
 def _hydra_main(cfg: DictConfig) -> None:
-    from sim2real.experiment.runner.run import CannotResume, RunExists
-
     run_dir = Path(HydraConfig.get().runtime.output_dir)
-    multirun = HydraConfig.get().mode == RunMode.MULTIRUN
-    try:
-        if cfg.resume is not None:
-            raise RunSetupError("resume=<run dir> takes no other overrides and no -m: sim2real-train resume=<run dir>")
-        _absolute_map_path(cfg, run_dir)
-        code = launch(cfg, run_dir, resume=False)
-    except (RunDirInUse, RunExists, CannotResume) as err:  # another run's dir: touch nothing
-        if multirun:
-            return _refuse_job(str(err), run_dir)
-        _fail(str(err), "refused")
-    except RunSetupError as err:
-        discard_unrecorded(run_dir)
-        if multirun:
-            return _refuse_job(str(err), run_dir)
-        _fail(str(err))
-    except RobotUnavailable as err:  # while connecting, before the first episode
-        discard_unrecorded(run_dir)
-        code = _robot_unavailable(err, None)
-    if code:
+    if cfg.resume is not None:  # main() sends resume=<run dir> past Hydra; here only with -m
+        _fail("resume=<run dir> continues one run and takes no -m: sim2real-train resume=<run dir>")
+    _absolute_map_path(cfg, run_dir)
+    if code := run_fresh(cfg, run_dir, program="sim2real-train"):
         sys.exit(code)
 
 
@@ -123,35 +112,80 @@ def _load_saved_config(config_file: Path, extra: list[str]) -> DictConfig:
         _fail(f"resume={run_dir}: {config_file} is not a readable sim2real config: {str(err).splitlines()[0]}")
 
 
-def resume_run(run_dir: Path, overrides: Sequence[str]) -> int:
-    """Continue the run in ``run_dir`` with its own saved config (``.hydra/config.yaml``)."""
-    from sim2real.experiment.runner.run import CannotResume
+def _check_resume_overrides(run_dir: Path, extra: Sequence[str]) -> None:
+    """``resume=`` may change what is printed and where the robot is, never what is learnt."""
+    keys = [o.split("=", 1)[0] for o in extra]
+    allowed = [k for k in keys if k.startswith(RESUME_OVERRIDABLE) or k in RESUME_CONNECTION_KEYS]
+    if bad := [o for o, k in zip(extra, keys, strict=True) if k not in allowed or "=" not in o]:
+        _fail(
+            f"resume={run_dir} keeps the run's own config: only {list(RESUME_OVERRIDABLE)} and, for a real robot, "
+            f"its connection ({', '.join(RESUME_CONNECTION_KEYS)}) may change, not {bad}"
+        )
 
+
+def _check_connection_overrides(run_dir: Path, cfg: DictConfig, extra: Sequence[str]) -> None:
+    """Connection keys apply to a run on a real robot only."""
+    given = [o.split("=", 1)[0] for o in extra if o.split("=", 1)[0] in RESUME_CONNECTION_KEYS]
+    kind = OmegaConf.select(cfg, "backend.kind", default="sim")
+    if given and kind != "ros":
+        _fail(f"resume={run_dir}: {given} apply to a real robot (backend.kind = ros); this run's backend is {kind}")
+    if given:
+        log.info("resuming with a new connection: %s", " ".join(o for o in extra if o.split("=", 1)[0] in given))
+
+
+def resume_run(run_dir: Path, overrides: Sequence[str]) -> int:
+    """Continue the run in ``run_dir`` with its own saved config (``.hydra/config.yaml``); returns the exit code."""
     config_file = RunDir(run_dir).config_yaml
+    if not run_dir.is_dir():
+        _fail(f"resume={run_dir}: {'no such run dir' if not run_dir.exists() else 'not a directory'}")
     if not config_file.is_file():
         _fail(f"resume={run_dir}: {config_file} does not exist (is it a sim2real-train run dir?)")
     extra = [o for o in overrides if not o.startswith("resume=")]
-    if bad := [o for o in extra if not o.startswith(RESUME_OVERRIDABLE)]:
-        _fail(f"resume={run_dir} keeps the run's own config; only {list(RESUME_OVERRIDABLE)} may change, not {bad}")
+    _check_resume_overrides(run_dir, extra)
     try:
-        with hold_run_dir(run_dir):  # before anything is read or written: a second process is refused here
+        with claim_run_dir(run_dir, resume=True):  # before anything is read or written: a second process is refused
             cfg = _load_saved_config(config_file, extra)
-            logging.basicConfig(
-                level=logging.INFO,
-                format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s",
-                # delay: train.log is opened at the first record, so a refused resume leaves it as it was
-                handlers=[
-                    logging.StreamHandler(sys.stdout),
-                    logging.FileHandler(RunDir(run_dir).train_log, delay=True),
-                ],
-            )
+            _check_connection_overrides(run_dir, cfg, extra)
+            _log_to_console_and_train_log(run_dir)
             return launch(cfg, run_dir, resume=True)
-    except (RunDirInUse, CannotResume) as err:
+    except (RunDirRefused, CannotResume) as err:
         _fail(f"resume={run_dir}: {err}", "refused")
     except RunSetupError as err:
         _fail(str(err))
     except RobotUnavailable as err:
-        return _robot_unavailable(err, run_dir)
+        print(f"sim2real-train: the robot is unavailable (while setting up): {err}; nothing was changed; then: "
+              f"sim2real-train resume={run_dir}", file=sys.stderr)  # fmt: skip
+        return STOPPED_EXIT
+    except KeyboardInterrupt as err:  # a stop signal while setting up
+        reason, code = stop_reason(err)
+        print(f"sim2real-train: {reason} while setting up; nothing was changed: sim2real-train resume={run_dir}",
+              file=sys.stderr)  # fmt: skip
+        return code
+    except OSError as err:  # the run dir cannot be written while setting up
+        print(f"sim2real-train: cannot write {run_dir}: {err}; then: sim2real-train resume={run_dir}", file=sys.stderr)
+        return STOPPED_EXIT
+
+
+def _log_to_console_and_train_log(run_dir: Path) -> None:
+    """What Hydra's logging does for a fresh run: the console and ``train.log`` (opened at the first record, so a
+    refused resume leaves it as it was; a full disk is reported once)."""
+    logging.basicConfig(
+        level=logging.INFO,
+        format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s",
+        handlers=[logging.StreamHandler(sys.stdout), RunLogHandler(RunDir(run_dir).train_log, delay=True)],
+    )
+
+
+def _main(args: list[str]) -> None:
+    given = [a.split("=", 1)[1] for a in args if a.startswith("resume=")]
+    multirun = any(a in ("-m", "--multirun") for a in args)
+    if given and given[-1] == "":
+        _fail("resume= needs the run dir to continue: sim2real-train resume=<run dir>")
+    if given and given[-1] != "null":
+        if multirun:
+            _fail("resume=<run dir> continues one run and takes no -m: sim2real-train resume=<run dir>")
+        sys.exit(resume_run(Path(given[-1]), args))
+    _hydra_main()
 
 
 def main() -> None:
@@ -161,11 +195,14 @@ def main() -> None:
     # NUMBA_DISABLE_JIT=0 in the environment turns the compiler back on.
     os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
     register_configs()
-    args = sys.argv[1:]
-    target = _resume_target(args)
-    if target is not None and not any(a in ("-m", "--multirun") for a in args):
-        sys.exit(resume_run(Path(target), args))
-    _hydra_main()
+    with stop_signals("sim2real-train"):
+        try:
+            _main(sys.argv[1:])
+        except KeyboardInterrupt as err:  # a stop signal in Hydra's own work, before or after the run
+            reason, code = stop_reason(err)
+            discard_hydra_leftovers()
+            print(f"sim2real-train: {reason}", file=sys.stderr)
+            sys.exit(code)
 
 
 if __name__ == "__main__":

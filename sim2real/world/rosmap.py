@@ -26,13 +26,26 @@ MAX_MAP_PIXELS = 25_000_000
 _FLAG_VALUES = {0: False, 1: True, "0": False, "1": True}  # bools compare equal to 0 and 1
 
 
+#: Largest map YAML read, bytes: map_server's YAML is a few lines; anything far larger is not one.
+MAX_MAP_YAML_BYTES = 1_000_000
+
+
 def _read_map_yaml(path: Path) -> dict:
     if path.is_dir():
         raise ArenaError(f"map file {path} is a directory: arena.map_yaml must name the map's .yaml file")
-    if not path.is_file():
+    if not path.exists():
         raise ArenaError(f"map file {path} does not exist")
+    if not path.is_file():  # a device (/dev/zero), a pipe, a socket: reading it could block or never end
+        raise ArenaError(f"map file {path} is not a regular file: arena.map_yaml must name the map's .yaml file")
+    if path.stat().st_size > MAX_MAP_YAML_BYTES:
+        raise ArenaError(
+            f"map file {path} is {path.stat().st_size:,} bytes, not a map_server YAML (a few lines): arena.map_yaml "
+            "must name the map's .yaml file"
+        )
     try:
         meta = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as err:
+        raise ArenaError(f"map file {path} cannot be read ({err.strerror})") from err
     except UnicodeDecodeError as err:
         raise ArenaError(
             f"map file {path} is not a text (YAML) file: arena.map_yaml must name the map's .yaml file, not its image"

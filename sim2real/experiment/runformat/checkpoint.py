@@ -10,12 +10,15 @@ written after it are dropped on resume). The file is written with ``torch.save``
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 from sim2real.experiment.runformat.layout import RunDir
+from sim2real.experiment.runformat.tables import writing
 
 FORMAT_VERSION = 1
 _PAYLOAD_KEYS = ("format", "position", "agent", "rng")
@@ -57,10 +60,15 @@ def save_checkpoint(
     rng: dict[str, Any],
     labels: dict[str, Any] | None = None,
 ) -> Path:
-    """Write the checkpoint atomically (temporary file, fsync, rename); returns its path.
+    """Write the checkpoint atomically (serialised in memory, written to a temporary file, fsync, rename); returns
+    its path.
 
     ``labels`` (algo, case, backend, seed) identify the run, so that a checkpoint copied into another run's
     directory is refused on resume.
+
+    Raises:
+        RunFileWriteError: the file could not be written (a full disk, a read-only one); the temporary file is
+            removed and the previous checkpoint is untouched.
     """
     path, tmp = RunDir(run_dir).checkpoint, RunDir(run_dir).checkpoint_tmp
     import torch
@@ -68,11 +76,19 @@ def save_checkpoint(
     payload = {"format": FORMAT_VERSION, "position": asdict(position), "agent": agent_state, "rng": rng}
     if labels is not None:
         payload["labels"] = dict(labels)
-    with tmp.open("wb") as file:
-        torch.save(payload, file)
-        file.flush()
-        os.fsync(file.fileno())
-    os.replace(tmp, path)
+    buffer = io.BytesIO()
+    torch.save(payload, buffer)  # in memory first: a failed write is a plain OSError, never a torch error
+    try:
+        with writing(tmp), tmp.open("wb") as file:
+            file.write(buffer.getbuffer())
+            file.flush()
+            os.fsync(file.fileno())
+        with writing(path):
+            os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        raise
     return path
 
 

@@ -3,16 +3,43 @@ back to a checkpointed size, and the checked reader of a CSV table (what plottin
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import errno
 import io
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+
+
+class RunFileWriteError(OSError):
+    """A run file could not be written (a full disk, a read-only file system): the message is one line naming the
+    file, the cause and what to do; ``errno`` and ``filename`` are the failed write's."""
+
+    def __str__(self) -> str:
+        return str(self.strerror)
+
+
+_REMEDY = {errno.ENOSPC: "free some space", errno.EDQUOT: "free some space", errno.EROFS: "use a writable disk"}
+
+
+@contextlib.contextmanager
+def writing(path: Path) -> Iterator[None]:
+    """Report a failed write of ``path`` as :class:`RunFileWriteError`."""
+    try:
+        yield
+    except RunFileWriteError:
+        raise
+    except OSError as err:
+        cause = err.strerror or str(err) or type(err).__name__
+        remedy = _REMEDY.get(err.errno or 0, "check the disk")
+        message = f"cannot write {err.filename or path}: {cause} ({remedy})"
+        raise RunFileWriteError(err.errno or errno.EIO, message, str(err.filename or path)) from err
 
 
 def format_cell(value: Any) -> Any:
@@ -34,7 +61,8 @@ class _AppendedFile:
 
     def size_bytes(self) -> int:
         """Bytes written so far (flushed first): what a checkpoint records to cut the file back to."""
-        self._file.flush()
+        with writing(Path(self._file.name)):
+            self._file.flush()
         return self._file.tell()
 
     def close(self) -> None:
@@ -54,15 +82,16 @@ class CsvTable(_AppendedFile):
     def __init__(self, path: Path, columns: Sequence[str], resume_bytes: int | None = None) -> None:
         self.path = Path(path)
         self.columns = tuple(columns)
-        if resume_bytes is None:
-            self._file = self.path.open("w", newline="", encoding="utf-8")
-            self._writer = self._dict_writer()
-            self._writer.writeheader()
-            self._file.flush()
-        else:
-            truncate_file(self.path, resume_bytes)
-            self._file = self.path.open("a", newline="", encoding="utf-8")
-            self._writer = self._dict_writer()
+        with writing(self.path):
+            if resume_bytes is None:
+                self._file = self.path.open("w", newline="", encoding="utf-8")
+                self._writer = self._dict_writer()
+                self._writer.writeheader()
+                self._file.flush()
+            else:
+                truncate_file(self.path, resume_bytes)
+                self._file = self.path.open("a", newline="", encoding="utf-8")
+                self._writer = self._dict_writer()
 
     def _dict_writer(self) -> csv.DictWriter:
         # lineterminator "\n": the csv module's default is "\r\n", which most tools show as a stray "\r"
@@ -73,8 +102,9 @@ class CsvTable(_AppendedFile):
         missing = set(self.columns) - set(row)
         if missing:
             raise KeyError(f"{self.path.name}: row lacks columns {sorted(missing)}")
-        self._writer.writerow({key: format_cell(value) for key, value in row.items()})
-        self._file.flush()
+        with writing(self.path):
+            self._writer.writerow({key: format_cell(value) for key, value in row.items()})
+            self._file.flush()
 
 
 def truncate_file(path: Path, size_bytes: int) -> None:
@@ -91,15 +121,17 @@ class JsonLines(_AppendedFile):
 
     def __init__(self, path: Path, resume_bytes: int | None = None) -> None:
         self.path = Path(path)
-        if resume_bytes is not None:
-            truncate_file(self.path, resume_bytes)
-        self._file = self.path.open("a" if resume_bytes is not None else "w", encoding="utf-8")
+        with writing(self.path):
+            if resume_bytes is not None:
+                truncate_file(self.path, resume_bytes)
+            self._file = self.path.open("a" if resume_bytes is not None else "w", encoding="utf-8")
 
     def write(self, record: Mapping[str, Any]) -> None:
         """Append one object; NaN and infinities become null (strict JSON)."""
         clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in record.items()}
-        self._file.write(json.dumps(clean, allow_nan=False) + "\n")
-        self._file.flush()
+        with writing(self.path):
+            self._file.write(json.dumps(clean, allow_nan=False) + "\n")
+            self._file.flush()
 
 
 def finished_rows(path: Path) -> int:

@@ -4,17 +4,21 @@ Files in the run dir: ``episodes.csv`` (one row per episode, flushed as it ends)
 iteration), ``diagnostics.jsonl`` (what the agent's ``end_episode`` reported, one JSON object per training
 episode), ``checkpoint.pt`` (after every episode). :func:`run_training` continues from the checkpoint when
 asked to resume; an interruption (Ctrl-C, :class:`~sim2real.robots.base.RobotUnavailable`) keeps every finished
-episode, drops the partial one and raises :class:`RunStopped`.
+episode, drops the partial one and raises :class:`RunStopped`. So does a stop signal (SIGTERM, SIGHUP:
+:mod:`sim2real.core.stopping`) and a run dir that can no longer be written (a full disk): the temporary checkpoint
+is removed and the files are cut back to the last checkpoint, so the run resumes exactly once there is space (or,
+when no episode had been recorded, starts again).
 
-One process per run dir: :func:`run_training` holds the run dir's lock (:mod:`sim2real.experiment.runner.rundir`)
-for its whole life, and a fresh start refuses a run dir that already holds a run. Resuming checks everything before it
-changes anything: a checkpoint that cannot be read or belongs to another run, CSV files shorter than the
-checkpoint recorded, or finished rows without a checkpoint stop with :class:`CannotResume` and leave every file
-as it was.
+One process per run dir: :func:`run_training` claims the run dir
+(:func:`~sim2real.experiment.runner.rundir.claim_run_dir`) for its whole life, and a fresh start refuses a run dir
+that already holds a run. Resuming checks everything before it changes anything: a checkpoint that cannot be read
+or belongs to another run, CSV files shorter than the checkpoint recorded, or finished rows without a checkpoint
+stop with :class:`CannotResume` and leave every file as it was.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 from dataclasses import dataclass
@@ -24,17 +28,21 @@ from typing import Any
 import gymnasium as gym
 
 from sim2real.agents.base import Agent
+from sim2real.core.stopping import stop_reason
 from sim2real.experiment.runformat.checkpoint import CheckpointError, RunPosition, load_checkpoint, save_checkpoint
 from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS, episode_row
 from sim2real.experiment.runformat.layout import APPENDED_LOGS, DIAGNOSTICS_JSONL, RunDir
-from sim2real.experiment.runformat.tables import CsvTable, JsonLines, finished_rows, truncate_file
+from sim2real.experiment.runformat.tables import CsvTable, JsonLines, RunFileWriteError, finished_rows, truncate_file
 from sim2real.experiment.runner.episode import run_episode
 from sim2real.experiment.runner.progress import Progress
-from sim2real.experiment.runner.rundir import hold_run_dir, recorded_run
+from sim2real.experiment.runner.rundir import RunExists, claim_run_dir
 from sim2real.experiment.runner.seeding import capture_rng, restore_rng
 from sim2real.robots.base import RobotUnavailable
 
 log = logging.getLogger("sim2real.train")
+
+#: exit code of a run stopped by its surroundings (the robot unavailable, the run dir no longer writable)
+STOPPED_EXIT = 3
 
 
 @dataclass(frozen=True)
@@ -66,7 +74,8 @@ class RunStopped(RuntimeError):
 
     Attributes:
         reason: what stopped it (no resume hint).
-        exit_code: for the CLI (130 Ctrl-C, 3 robot unavailable).
+        exit_code: for the CLI (128 + the signal's number for a stop signal: 130 Ctrl-C, 143 SIGTERM, 129 SIGHUP;
+            3 robot unavailable or run dir no longer writable).
         episodes_kept: finished episodes on disk (0: nothing was recorded).
     The message is the reason, what was kept and the resume command.
     """
@@ -82,8 +91,7 @@ class CannotResume(RuntimeError):
     """``resume`` cannot continue this run exactly; nothing in the run dir was changed. The message says why."""
 
 
-class RunExists(RuntimeError):
-    """A fresh start into a run dir that already holds a run (it would be overwritten); nothing was changed."""
+__all__ = ["CannotResume", "RunExists", "RunSpec", "RunStopped", "run_training"]
 
 
 def _phases(spec: RunSpec) -> list[tuple[str, int]]:
@@ -174,11 +182,6 @@ def _start(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> tuple[Run
     Raises:
         CannotResume: resuming is not exact (see the module docstring); nothing was changed.
     """
-    if not resume and (held := recorded_run(spec.run_dir)):
-        raise RunExists(
-            f"{spec.run_dir} already holds a run ({held}); continue it with resume={spec.run_dir}, or choose "
-            "another run dir. Nothing was changed"
-        )
     try:
         checkpoint = load_checkpoint(spec.run_dir) if resume else None
         if checkpoint is not None:
@@ -191,7 +194,8 @@ def _start(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> tuple[Run
             raise CannotResume(
                 f"{paths.checkpoint} is missing, but {paths.episodes_csv} holds {rows} "
                 "finished episode(s): without the checkpoint the agent's state is lost and the run cannot continue "
-                "exactly (starting again would redo and overwrite them). Nothing was changed; start a new run"
+                "exactly (starting again would redo and overwrite them). Nothing was changed; to start again, move "
+                f"{spec.run_dir} aside (its rows stay readable there) and run the command again"
             )
         if resume:
             log.info("%s: no episode had finished and there is no checkpoint: starting from the first episode",
@@ -202,6 +206,7 @@ def _start(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> tuple[Run
         return fresh, files
     position: RunPosition = checkpoint["position"]
     _check_files(spec.run_dir, position)
+    RunDir(spec.run_dir).checkpoint_tmp.unlink(missing_ok=True)  # a checkpoint write cut short by a kill
     RunDir(spec.run_dir).diagnostics_jsonl.touch()  # a checkpoint from before diagnostics.jsonl existed: create it
     return position, _open_files(spec.run_dir, position)
 
@@ -222,14 +227,22 @@ def _skip_finished_phases(position: RunPosition, spec: RunSpec) -> None:
 
 def _stop(spec: RunSpec, files: RunFiles, start: RunPosition, reason: str, code: int) -> RunStopped:
     """Close the files, cut them back to the last checkpoint (or to ``start``: dropping the partial episode) and
-    build the error. The checkpoint on disk is the truth: it may be newer than the loop's last in-memory state."""
-    files.close()
+    build the error. The checkpoint on disk is the truth: it may be newer than the loop's last in-memory state.
+    Works on a full disk: closing may fail to flush (what did not reach the disk is cut back anyway), cutting back
+    and removing the temporary checkpoint free space."""
+    with contextlib.suppress(OSError):
+        files.close()
+    with contextlib.suppress(OSError):
+        RunDir(spec.run_dir).checkpoint_tmp.unlink(missing_ok=True)
     try:
         checkpoint = load_checkpoint(spec.run_dir)
     except CheckpointError:  # cannot happen for a checkpoint this process wrote; keep what the loop started from
         checkpoint = None
     position = checkpoint["position"] if checkpoint else start
-    _truncate_files(spec.run_dir, position)
+    try:
+        _truncate_files(spec.run_dir, position)
+    except OSError as err:  # a disk gone read-only: resume cuts the files back to the checkpoint instead
+        log.warning("could not cut the run files back to the last checkpoint (%s); resume does it", err)
     kept = _episodes_done(spec, position)
     what = f"the {kept} finished episode(s) are kept" if kept else "no episode had finished"
     message = f"{reason}; {what}. Continue with: sim2real-train resume={spec.run_dir}"
@@ -247,12 +260,13 @@ def run_training(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool = False
     """Run (or continue) the whole run; returns the final position (phase ``done``).
 
     Raises:
-        RunDirInUse: another process holds the run dir (nothing was touched).
-        RunExists: a fresh start (``resume`` False) into a run dir that holds a run (nothing was changed).
+        RunDirRefused: another process holds the run dir, or a fresh start (``resume`` False) into a run dir that
+            holds a run, or one that cannot be written (nothing was changed).
         CannotResume: ``resume`` cannot continue exactly (nothing was changed).
-        RunStopped: on Ctrl-C (exit code 130) or when the robot becomes unavailable (exit code 3).
+        RunStopped: on a stop signal (Ctrl-C: exit code 130, SIGTERM 143, SIGHUP 129), when the robot becomes
+            unavailable or the run dir can no longer be written (exit code 3).
     """
-    with hold_run_dir(spec.run_dir):
+    with claim_run_dir(spec.run_dir, resume=resume):
         return _run_locked(spec, env, agent, resume)
 
 
@@ -297,10 +311,13 @@ def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> RunP
             _advance(position, spec)
             save_checkpoint(spec.run_dir, position, agent.state_dict(), capture_rng(env), spec.labels)
             progress.update(phase, episode, result.reward, position.compute_s, position.exec_s)
-    except KeyboardInterrupt:
-        raise _stop(spec, files, start, "interrupted (Ctrl-C)", 130) from None
+    except KeyboardInterrupt as err:  # Ctrl-C, or SIGTERM / SIGHUP through the programs' handler
+        reason, code = stop_reason(err)
+        raise _stop(spec, files, start, reason, code) from None
     except RobotUnavailable as err:
-        raise _stop(spec, files, start, f"the robot is unavailable: {err}", 3) from err
+        raise _stop(spec, files, start, f"the robot is unavailable: {err}", STOPPED_EXIT) from err
+    except RunFileWriteError as err:  # a full disk, a read-only one: the files are cut back to the last checkpoint
+        raise _stop(spec, files, start, str(err), STOPPED_EXIT) from None
     finally:
         progress.close()
     files.close()

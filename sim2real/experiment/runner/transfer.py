@@ -52,9 +52,31 @@ def run_config(run_dir: Path) -> dict[str, Any] | None:
         return None
     try:
         config = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError):
+    except (OSError, yaml.YAMLError, UnicodeDecodeError):
         return None
     return config if isinstance(config, dict) else None
+
+
+def config_problem(run_dir: Path) -> str:
+    """Why :func:`run_config` finds no config in ``run_dir``, in words: no such dir, no config file, a config that
+    cannot be read, that is not YAML or not a mapping ("" when it is readable)."""
+    path = RunDir(run_dir).config_yaml
+    if not Path(run_dir).exists():
+        return f"{run_dir} does not exist"
+    if not Path(run_dir).is_dir():
+        return f"{run_dir} is a file, not a run dir"
+    if not path.is_file():
+        return f"{path} does not exist (not a sim2real-train run dir)"
+    try:
+        config = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as err:
+        return f"{path} cannot be read ({err.strerror})"
+    except (yaml.YAMLError, UnicodeDecodeError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        return f"{path} is not a readable sim2real config (not YAML: {first})"
+    if not isinstance(config, dict):
+        return f"{path} is not a readable sim2real config (it holds a {type(config).__name__}, not a mapping)"
+    return ""
 
 
 def _matches(config: dict[str, Any], algo: str, case: str, seed: int) -> bool:
@@ -100,7 +122,7 @@ def load_source_run(run_dir: Path) -> SourceRun:
     """
     config = run_config(run_dir)
     if config is None:
-        raise TransferError(f"transfer.source = {str(run_dir)!r}: {run_dir / '.hydra' / 'config.yaml'} is missing")
+        raise TransferError(f"transfer.source = {str(run_dir)!r}: {config_problem(run_dir)}")
     try:
         checkpoint = load_checkpoint(run_dir)
     except (OSError, RuntimeError, EOFError, ValueError) as err:
