@@ -7,14 +7,16 @@ Rehearse a real-robot run without a robot::
 
 Fault flags (``--hang-goals``, ``--abort-goals``, ``--drop-after-goals N``, ``--down-s S``, ``--stop-scans``,
 ``--stale-scans``, ``--nan-fraction F``, ``--no-pose``, ``--latency-s S``, ``--report-errors``) make it misbehave
-as real robots do; ``--bridge ros1|ros2`` makes it a particular rosbridge, ``--clock-rate R`` a slow or fast
-simulation clock.
+as real robots do, ``--lidar-mount-yaw`` mounts its LiDAR otherwise than the client is told; ``--bridge ros1|ros2``
+makes it a particular rosbridge, ``--clock-rate R`` a slow or fast simulation clock.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import logging
+import math
 import sys
 from collections.abc import Sequence
 
@@ -42,6 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--publish-hz", type=float, default=20.0, help="scan and pose rate, Hz")
     parser.add_argument("--seed", type=int, default=0)
+    mount_help = "the emulated robot's LiDAR mount yaw, radians (default: the --robot preset's, RoboRTS's 1.57)"
+    parser.add_argument("--lidar-mount-yaw", type=float, default=None, help=mount_help)
     bridge_help = "which rosbridge to be: any (serves every interface), ros1 (0.11, no ROS 2 actions), ros2 (>= 2.0)"
     parser.add_argument("--bridge", choices=BRIDGES, default="any", help=bridge_help)
     rate_help = "robot-clock (stamp) seconds per wall second, e.g. 0.5 for a Gazebo /clock at half real time"
@@ -87,6 +91,11 @@ def emulator_from_args(args: argparse.Namespace) -> RobotEmulator:
         raise ConfigError(
             f"--robot {args.robot}: the emulator plays a simulated robot, not a {sim_params.kind} backend"
         )
+    if args.lidar_mount_yaw is not None:  # a robot whose LiDAR is mounted otherwise than the client is told
+        if not math.isfinite(args.lidar_mount_yaw):
+            raise ConfigError(f"--lidar-mount-yaw {args.lidar_mount_yaw} must be a finite number of radians")
+        lidar = dataclasses.replace(sim_params.lidar, mount_yaw=args.lidar_mount_yaw)
+        sim_params = dataclasses.replace(sim_params, lidar=lidar)
     return RobotEmulator(
         world,
         sim_params,

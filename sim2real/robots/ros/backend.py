@@ -10,9 +10,10 @@ the result did) and newer than every scan that had arrived before the goal was s
 message stamps alone (the newest stamp seen is a lower bound of the robot clock now, whatever its rate or offset),
 so a simulation whose ``/clock`` runs slower or faster than real time works the same.
 
-Before the first move the bridge is checked through rosapi: the scan and pose topics (and ROS 1 action topics)
-must exist with the configured types, and a ROS 2 action server must be listed, so that a wrong type or a bridge
-without ROS 2 actions is an error naming the key, not a silent wait.
+Before the first move the bridge is checked through rosapi: the scan and pose topics and the action's topics must
+exist with the configured types, so that a wrong type or a bridge without ROS 2 actions is an error naming the
+key, not a silent wait. Then the LiDAR mount is checked (``backend.check_mount``): the first scans must fit the map
+at the localised pose (:mod:`sim2real.robots.ros.mount`).
 
 A dropped rosbridge connection is replaced (bounded back-off, resubscription; the goal is cancelled and the move
 counts as failed); past ``reconnect_budget_s``, missing scans or poses, :class:`RobotUnavailable` is raised and the
@@ -28,11 +29,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from sim2real.core.errors import ConfigError
 from sim2real.core.types import Pose2D, Scan
 from sim2real.robots.base import MoveOutcome, Outcome, RobotUnavailable
 from sim2real.robots.ros import messages as m
 from sim2real.robots.ros import rosapi
 from sim2real.robots.ros.link import Backoff, Received, RosbridgeLink, TopicCache
+from sim2real.robots.ros.mount import fit_mount, mount_problem
 from sim2real.robots.ros.navigation import GoalHandle, LinkLost, make_navigator
 from sim2real.robots.ros.params import RosParams
 from sim2real.world.build import World
@@ -42,6 +45,8 @@ __all__ = ["RosBackend", "RosParams"]
 LOG = logging.getLogger(__name__)
 #: connection drops survived within one wait for sensor data before the robot counts as unavailable
 MAX_DROPS_PER_WAIT = 5
+#: scans the LiDAR mount check compares with the map
+MOUNT_CHECK_SCANS = 3
 
 
 @dataclass(frozen=True)
@@ -88,9 +93,39 @@ class RosBackend:
         self.link.connect()
         try:
             self._check_bridge()
-        except RobotUnavailable:
+            if params.check_mount:
+                self._check_mount()
+        except BaseException:  # a refusal, a stop signal: no connection is left open
             self.link.close()
             raise
+
+    def _check_mount(self) -> None:
+        """The first scans must fit the map at the localised pose with the configured LiDAR mount.
+
+        Raises:
+            ConfigError: ``backend.lidar.mount_*`` do not fit (the message names the best-fitting mount).
+            RobotUnavailable: the scans fit the map with no mount (the robot is not where it is localised).
+        """
+        p = self.params
+        pose_item = self.poses.wait_for(lambda i: i.value is not None, p.pose_timeout_s, abort=self._link_down)
+        if pose_item is None:  # the run's own sensing reports a missing localisation, with its details
+            LOG.warning("the LiDAR mount is not checked: no pose on %s yet", p.pose_topic)
+            return
+        pose = m.map_to_field(pose_item.value[0], p.map_offset)
+        deadline = time.monotonic() + p.scan_timeout_s
+        scans: list[Scan] = []
+        while len(scans) < MOUNT_CHECK_SCANS and time.monotonic() < deadline:
+            usable = [i.value for i in self.scans.items() if i.value is not None]
+            scans = [s for s in usable if m.valid_fraction(s) >= p.min_valid_ranges][-MOUNT_CHECK_SCANS:]
+            time.sleep(0.02)
+        if not scans:  # the run's own sensing reports a missing or blind LiDAR, with its details
+            LOG.warning("the LiDAR mount is not checked: no usable scan on %s yet", p.scan_topic)
+            return
+        found = fit_mount(scans, pose, self.world.arena, p.lidar)
+        if not found.passes:
+            raise (ConfigError if found.another_mount_fits else RobotUnavailable)(mount_problem(found, p.lidar))
+        LOG.info("LiDAR mount checked: %.0f%% of %d beams land on the map's walls", 100 * found.configured,
+                 found.beams)  # fmt: skip
 
     def _check_bridge(self) -> None:
         """Compare what the bridge serves with the configuration, then wait for the action server.

@@ -88,6 +88,9 @@ class RosParams:
         reset_tolerance_m: a robot this close to a goal is there: reset does not drive it to the start again, and a
             failed move that still ends this close to the goal counts as reached, metres.
         lidar: the robot's LiDAR (its mounting is what detection uses).
+        check_mount: before the first move, check that the first scans fit the map at the localised pose with
+            ``lidar``'s mount (:mod:`sim2real.robots.ros.mount`); a mount that does not fit stops the run, naming the
+            best-fitting one. ``false`` skips the check.
     """
 
     kind: str = "ros"
@@ -126,6 +129,7 @@ class RosParams:
     refuse_blocked_cells: bool = True
     reset_tolerance_m: float = 0.2
     lidar: LidarSpec = field(default_factory=LidarSpec)
+    check_mount: bool = True
 
     def __post_init__(self) -> None:
         self._check_choices()
