@@ -4,7 +4,10 @@ waiting for a scan, goal ids, and why every move failed (``outcome``)."""
 
 from __future__ import annotations
 
+import contextlib
 import random
+import re
+import socket
 import threading
 import time
 from collections.abc import Iterator
@@ -306,3 +309,42 @@ def test_every_kind_of_failed_move_names_its_outcome(world: World, emu: RobotEmu
     for outcome, result in seen.items():
         assert result.outcome == outcome, (outcome, result.message)
         assert result.reached == (outcome == "reached")
+
+
+# ------------------------------------------------------------------------------------- 10: what an outage logs
+def test_an_outage_is_one_log_line_with_its_attempts_and_duration(world: World, emu: RobotEmulator, caplog) -> None:
+    """A bridge away for a second used to write a twisted "will retry" line per attempt and per earlier client."""
+    ros = backend(world, emu, reconnect_initial_s=0.1, reconnect_factor=1.0, reconnect_max_s=0.1)
+    try:
+        ros.reset(world.case.start_pose)
+        caplog.clear()
+        emu.faults.drop_after_goals, emu.faults.down_s = emu.goals_received + 1, 1.0
+        outcome = ros.move_to(cell_pose(world, 0, 1))
+    finally:
+        ros.close()
+    assert outcome.outcome in ("disconnected", "reached")  # reached: the fresh pose was at the goal
+    back = [r.getMessage() for r in caplog.records if "was back after" in r.getMessage()]
+    assert len(back) == 1 and re.search(r"was back after 1\.\d s \(\d+ attempts\)", back[0]), back
+    assert not [r for r in caplog.records if r.name.startswith(("twisted", "roslibpy"))]
+
+
+def test_a_port_that_answers_garbage_is_one_line_not_a_traceback(world: World, capfd, caplog) -> None:
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+
+        def answer_garbage() -> None:
+            with contextlib.suppress(OSError):
+                client, _ = server.accept()
+                with client:
+                    client.recv(4096)
+                    client.sendall(b"HTTP/1.1 101 \xff\xfe\x80\r\nX: \xff\r\n\r\n" + b"\x81\x05hello")
+                    time.sleep(1.0)
+
+        threading.Thread(target=answer_garbage, daemon=True).start()
+        values = {**preset("backend", "ros"), "port": server.getsockname()[1], **FAST}
+        with pytest.raises(RobotUnavailable, match=r"not the rosbridge protocol \(UnicodeDecodeError"):
+            RosBackend(build_params(RosParams, values, "backend"), world)
+    printed = capfd.readouterr()
+    assert "Traceback" not in printed.out + printed.err and "Unhandled Error" not in printed.out + printed.err
+    assert sum("not the rosbridge protocol" in r.getMessage() for r in caplog.records) <= 1

@@ -10,10 +10,16 @@ on its own schedule (e^n seconds), so a refused or closed connection is detected
 state and reported at once; the reconnection schedule is :class:`Backoff` alone. Bridges that speak the protocol's
 ``status`` op (rosbridge_suite only logs its errors) have their messages logged and kept in
 :attr:`RosbridgeLink.bridge_messages` for error reports.
+
+Logging: one line per outage (how long the bridge was away and how many attempts it took). twisted's own chatter
+(every factory started and stopped, "will retry in N seconds", once per connection attempt and again for every
+earlier client) is not logged, and an error inside twisted or autobahn (a port that answers bytes that are not the
+WebSocket protocol) becomes one warning line instead of a traceback printed twice.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 import time
@@ -28,6 +34,57 @@ from sim2real.robots.base import RobotUnavailable
 from sim2real.robots.ros.messages import stamp_seconds
 
 LOG = logging.getLogger(__name__)
+_TWISTED_QUIETED = threading.Lock()
+_twisted_quiet = False
+_last_protocol_error = ""
+#: the newest protocol error and when it came (monotonic s), for the connection error that follows it
+_protocol_error: tuple[str, float] = ("", 0.0)
+
+
+def _on_twisted_event(event: dict[str, Any]) -> None:
+    """twisted's log events: errors become one warning line (repeats dropped), everything else is dropped."""
+    global _last_protocol_error, _protocol_error
+    failure = event.get("log_failure") or event.get("failure")  # new-style and legacy (log.err) events
+    if failure is None and not event.get("isError"):
+        return
+    error = getattr(failure, "value", None)
+    if isinstance(error, BaseException):
+        text = f"{type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''}"
+    else:
+        from twisted.logger import formatEvent
+
+        text = (formatEvent(event).strip().splitlines() or ["an error"])[-1]
+    _protocol_error = (text, time.monotonic())
+    if text != _last_protocol_error:
+        _last_protocol_error = text
+        LOG.warning("the bridge answered with something that is not the rosbridge protocol (%s)", text)
+
+
+def _quiet_twisted() -> None:
+    """Route twisted's logging to :func:`_on_twisted_event` (once per process); silence roslibpy's copies."""
+    global _twisted_quiet
+    with _TWISTED_QUIETED:
+        if _twisted_quiet:
+            return
+        from twisted.logger import globalLogBeginner
+
+        # the primary log target: twisted stops printing critical events to stderr on its own
+        observer: Any = _on_twisted_event  # an ILogObserver: a callable taking the event dict
+        globalLogBeginner.beginLoggingTo([observer], discardBuffer=True, redirectStandardIO=False)
+        logging.getLogger("twisted").setLevel(logging.CRITICAL + 1)  # roslibpy's PythonLoggingObserver copies
+        logging.getLogger("roslibpy").setLevel(logging.WARNING)  # "WebSocket connection closed" per attempt
+        _twisted_quiet = True
+
+
+def _new_ros(host: str, port: int) -> roslibpy.Ros:
+    """A roslibpy client; its event-loop manager's extra log observer is stopped (roslibpy starts one per client)."""
+    _quiet_twisted()
+    ros = roslibpy.Ros(host, port)
+    observer = getattr(ros.factory.manager, "_log_observer", None)
+    if observer is not None and hasattr(observer, "stop"):
+        with contextlib.suppress(ValueError):  # not registered
+            observer.stop()
+    return ros
 
 
 @dataclass(frozen=True)
@@ -149,12 +206,16 @@ class RosbridgeLink:
         timeout_s = self.connect_timeout_s if timeout_s is None else timeout_s
         self._dispose()
         self.lost.clear()
-        ros = roslibpy.Ros(self.host, self.port)
+        ros = _new_ros(self.host, self.port)
         self.ros = ros
         ros.on("close", lambda *_: self._closed(ros))
+        began = time.monotonic()
         failure = _wait_until_ready(ros, timeout_s, self._listen_to_status)
         if failure:
             self._dispose()
+            garbage, when = _protocol_error
+            if garbage and when >= began:
+                failure += f"; it answered with something that is not the rosbridge protocol ({garbage})"
             raise RobotUnavailable(f"no {self.where}: {failure}")
         self.lost.clear()  # failed handshakes of this client before it got through do not count
         for name, type_name, callback in self._subscriptions:
@@ -186,16 +247,19 @@ class RosbridgeLink:
         """Reconnect with bounded back-off; returns the seconds it took. Raises RobotUnavailable past the budget.
 
         The budget bounds the whole reconnection, waits for each attempt included (at least one attempt is made).
+        The outage is logged once, when it ends.
         """
         start = time.monotonic()
         deadline = start + self.backoff.budget_s
-        last_error = ""
+        last_error, attempts = "", 0
         for delay in self.backoff.delays():
+            attempts += 1
             try:
                 self.connect(min(self.connect_timeout_s, max(deadline - time.monotonic(), 0.2)))
                 self.reconnects += 1
-                LOG.warning("%s: reconnected to %s after %.1f s", why, self.where, time.monotonic() - start)
-                return time.monotonic() - start
+                took = time.monotonic() - start
+                LOG.warning("%s: %s was back after %.1f s (%s)", why, self.where, took, _attempts(attempts))
+                return took
             except RobotUnavailable as err:
                 last_error = str(err)
             if time.monotonic() + delay >= deadline:
@@ -203,7 +267,7 @@ class RosbridgeLink:
             time.sleep(delay)
         raise RobotUnavailable(
             f"{why}; {self.where} did not come back within the reconnect budget of {self.backoff.budget_s} s "
-            f"({last_error}): check the robot and rosbridge_server"
+            f"({_attempts(attempts)}; {last_error}): check the robot and rosbridge_server"
         )
 
     def ensure_connected(self, why: str = "the rosbridge connection was lost") -> float:
@@ -254,6 +318,10 @@ class RosbridgeLink:
                 ros.close(timeout=2)
         except Exception as err:  # a dead connection may fail to close cleanly; it is dropped either way
             LOG.debug("closing the old rosbridge client: %r", err)
+
+
+def _attempts(count: int) -> str:
+    return f"{count} attempt{'' if count == 1 else 's'}"
 
 
 def _wait_until_ready(ros: roslibpy.Ros, timeout_s: float, on_ready: Callable[[Any], None]) -> str:
