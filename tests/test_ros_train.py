@@ -110,3 +110,33 @@ def test_nav2_against_a_ros1_bridge_stops_at_once_with_the_bridges_words(run_tra
     # the first mismatch found: ROS 2 type names on a ROS 1 bridge, in rosbridge's own words
     assert "is not a valid type string" in result.stderr and "use a ROS 1 preset" in result.stderr
     assert not (tmp_path / "run").exists()
+
+
+def test_resume_follows_the_robot_to_a_new_address(train_cli, tmp_path: Path, emulator, capsys) -> None:
+    """The robot drops off the network and comes back on another port: resume= takes the new connection keys,
+    and nothing that changes what is learnt."""
+    run_dir = tmp_path / "run"
+    emulator.faults.drop_after_goals = 12  # after the first episode
+    emulator.faults.down_s = float("inf")
+    assert train_cli(ros_args(emulator, run_dir, train_episodes=3, algo="random")) == 3
+    kept = pd.read_csv(run_dir / "episodes.csv")
+    assert 1 <= len(kept) < 3
+    capsys.readouterr()
+    assert train_cli([f"resume={run_dir}", "algo.lr=0.1"]) == 2  # the learning problem stays the run's own
+    assert "only ['output.', 'torch_threads', 'torch_flush_denormal'] and, for a real robot" in capsys.readouterr().err
+    world = build_world(arena="icra2019", case="1v2")
+    with RobotEmulator(world, SimParams(), EmulatorFaults(), time_scale=1000.0, publish_hz=50.0) as moved:
+        new_address = [f"backend.port={moved.port}", "backend.host=localhost", "backend.reconnect_budget_s=5"]
+        assert train_cli([f"resume={run_dir}", *new_address]) == 0
+    episodes = pd.read_csv(run_dir / "episodes.csv")
+    assert list(episodes["phase"]) == ["train"] * 3 + ["test"]
+    assert episodes.iloc[: len(kept)].equals(kept)
+    assert "resuming with a new connection: backend.port=" in capsys.readouterr().out
+
+
+def test_connection_keys_on_resume_apply_to_real_robots_only(train_cli, tmp_path: Path, capsys) -> None:
+    run_dir = tmp_path / "run"
+    assert train_cli(["algo=random", "train.episodes=1", "eval.episodes=0", f"hydra.run.dir={run_dir}"]) == 0
+    capsys.readouterr()
+    assert train_cli([f"resume={run_dir}", "backend.port=9091"]) == 2
+    assert "apply to a real robot (backend.kind = ros); this run's backend is sim" in capsys.readouterr().err
