@@ -10,6 +10,10 @@ same seeds (all columns but the measured ``compute_s`` and ``wall_s``): where a 
 
     python scripts/bench_launchers.py --launcher joblib --seeds 8 --episodes 100
     python scripts/bench_launchers.py --compare outputs/bench_launchers/joblib outputs/bench_launchers/ray
+    python scripts/bench_launchers.py --launcher submitit --seeds 2 --dry-run     # check, print the command, stop
+
+Exit status: 0 done (and, with ``--compare``, the rows are identical), 1 the sweeps' rows differ or a sweep failed,
+2 bad arguments (a ``--compare`` folder that holds no sweep jobs included).
 """
 
 from __future__ import annotations
@@ -26,6 +30,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from sim2real.experiment.config.schema import packaged_options
+
 LAUNCHERS = {
     "basic": [],
     "joblib": ["hydra/launcher=joblib"],
@@ -33,6 +39,7 @@ LAUNCHERS = {
     "ray": ["hydra/launcher=ray_local"],
 }
 TIMED = ["compute_s", "wall_s"]
+PROG = "bench_launchers.py"
 
 
 def sweep_command(*, launcher: str, jobs: int, algo: str, seeds: int, episodes: int, out: Path) -> list[str]:
@@ -63,7 +70,10 @@ def run(args: argparse.Namespace) -> dict:
     )
     env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0", "NUMBA_DISABLE_JIT": "1"}
     before, start = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
-    done = subprocess.run(command, env=env, capture_output=True, text=True, timeout=args.timeout)
+    try:
+        done = subprocess.run(command, env=env, capture_output=True, text=True, timeout=args.timeout)
+    except subprocess.TimeoutExpired:
+        sys.exit(f"{args.launcher}: the sweep did not finish within --timeout {args.timeout} s (see {out})")
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
@@ -92,14 +102,20 @@ def compare(dirs: list[str]) -> dict:
     reference_dir, reference = next(iter(tables.items()))
     for directory, rows in tables.items():
         if rows.keys() != reference.keys():
-            sys.exit(f"{directory} has jobs {sorted(rows)}, {reference_dir} has {sorted(reference)}")
+            print(
+                f"{PROG}: {directory} has jobs {sorted(rows)}, {reference_dir} has {sorted(reference)}", file=sys.stderr
+            )
+            sys.exit(1)
         for seed, table in rows.items():
-            pd.testing.assert_frame_equal(table, reference[seed], obj=f"{directory} {seed}")
+            try:
+                pd.testing.assert_frame_equal(table, reference[seed], obj=f"{directory} {seed}")
+            except AssertionError as differ:
+                sys.exit(f"{PROG}: the rows differ: {' '.join(str(differ).split())[:500]}")
     return {"identical_rows": True, "sweeps": dirs, "jobs": len(reference)}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
     parser.add_argument("--launcher", choices=sorted(LAUNCHERS), default="joblib")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="jobs at once (default: every core)")
     parser.add_argument("--algo", default="dqn")
@@ -108,7 +124,32 @@ def main() -> None:
     parser.add_argument("--out", default="outputs/bench_launchers")
     parser.add_argument("--timeout", type=float, default=1800, help="s for the whole sweep")
     parser.add_argument("--compare", nargs="+", metavar="DIR", help="check that these sweeps hold the same rows")
-    args = parser.parse_args()
+    parser.add_argument("--dry-run", action="store_true", help="check the arguments, print what would run, stop")
+    args = parser.parse_args(argv)
+    for name in ("jobs", "seeds", "episodes"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name} {getattr(args, name)}: at least 1")
+    if args.algo not in packaged_options("algo"):
+        parser.error(f"--algo {args.algo}: not one of the algo presets {packaged_options('algo')}")
+    if not 0 < args.timeout < float("inf"):
+        parser.error(f"--timeout {args.timeout}: seconds, positive")
+    if args.compare is not None:
+        if len(args.compare) < 2:
+            parser.error("--compare needs two or more sweep dirs")
+        if empty := [d for d in args.compare if not job_rows(Path(d))]:
+            where = "does not exist" if not Path(empty[0]).exists() else "holds no sweep jobs (no */episodes.csv)"
+            parser.error(f"--compare: {empty[0]} {where}")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    if args.dry_run:
+        plan = {"compare": args.compare} if args.compare else {"command": sweep_command(
+            launcher=args.launcher, jobs=args.jobs, algo=args.algo, seeds=args.seeds, episodes=args.episodes,
+            out=Path(args.out) / args.launcher)}  # fmt: skip
+        print(json.dumps(plan))
+        return
     print(json.dumps(compare(args.compare) if args.compare else run(args)))
 
 

@@ -11,13 +11,15 @@ loopback (``sim2real-emulator`` in another process, or a real rosbridge_server).
 backend took to reconnect (from its own message) and the move's robot_s. ``refused``: after the sensor caches have
 filled, ``--moves`` moves off the field (refused before sending); prints their robot_s (the cost of a refused move).
 The backend's defaults are used (connect_timeout_s 10, back-off 0.5 s x 2 up to 10 s), except settle_s. The last
-stdout line is one JSON object.
+stdout line is one JSON object. ``--dry-run`` checks the arguments and prints the plan. Exit status: 0 measured,
+2 bad arguments, 3 no bridge at ``--port`` (start the emulator first).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 import resource
 import statistics
@@ -30,18 +32,40 @@ from sim2real.experiment.factory import build_world
 from sim2real.robots.base import RobotUnavailable
 from sim2real.robots.ros.backend import RosBackend, RosParams
 
+PROG = "bench_ros_faults.py"
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
     parser.add_argument("--port", type=int, default=9090)
     parser.add_argument("--measure", choices=("reconnect", "refused"), required=True)
     parser.add_argument("--moves", type=int, default=5)
     parser.add_argument("--warm-s", type=float, default=6.0, help="refused: wait this long for the caches to fill")
-    args = parser.parse_args()
+    parser.add_argument("--dry-run", action="store_true", help="check the arguments, print the plan, stop")
+    args = parser.parse_args(argv)
+    if not 1 <= args.port <= 65535:
+        parser.error(f"--port {args.port}: a TCP port is 1..65535")
+    if args.moves < 1:
+        parser.error(f"--moves {args.moves}: at least 1 move")
+    if not (math.isfinite(args.warm_s) and 0 <= args.warm_s <= 600):
+        parser.error(f"--warm-s {args.warm_s}: seconds in 0..600")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
     world = build_world(arena="icra2019", case="1v2")
     values = {**preset("backend", "ros"), "port": args.port, "settle_s": 0.0}
+    params = build_params(RosParams, values, "backend")
+    if args.dry_run:
+        print(json.dumps({"measure": args.measure, "port": args.port, "moves": args.moves, "warm_s": args.warm_s}))
+        return 0
     began_wall, began_cpu = time.monotonic(), resource.getrusage(resource.RUSAGE_SELF).ru_utime
-    backend = RosBackend(build_params(RosParams, values, "backend"), world)
+    try:
+        backend = RosBackend(params, world)
+    except RobotUnavailable as err:
+        print(f"{PROG}: {err} (start the emulator first: see --help)", file=sys.stderr)
+        return 3
     row, col = world.grid.cell_of(*world.case.start)
     east = Pose2D(*world.grid.centre((row, col + 1)), 0.0)
     west = Pose2D(*world.grid.centre((row, col - 1)), 0.0)  # off the field: refused, never sent

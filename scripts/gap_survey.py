@@ -11,6 +11,10 @@ Usage::
 
     .venv/bin/python scripts/gap_survey.py                       # cases 1v1, 1v2; gaps none, mild, strong; 7 fields
     .venv/bin/python scripts/gap_survey.py --gaps strong --fields 20 --set clutter_rate=0.5
+    .venv/bin/python scripts/gap_survey.py --gaps strong --set clutter_rate=0.5 --dry-run   # check, list, stop
+
+Bad input (an unknown case, gap or key, a value out of range, NaN) stops before anything is computed, with one
+line naming it and exit status 2.
 """
 
 from __future__ import annotations
@@ -18,13 +22,19 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import sys
+from typing import Any
 
 import yaml
 
+from sim2real.core.errors import ConfigError
 from sim2real.envs.arena_env import ArenaEnv
 from sim2real.envs.oracle import expected_reward_map
 from sim2real.experiment.config.presets import preset
-from sim2real.experiment.factory import build_arena_env
+from sim2real.experiment.factory import build_arena_env, build_backend_params, build_world
+from sim2real.world.arena import ArenaError
+
+PROG = "gap_survey.py"
 
 
 def nominal_path_expected(env: ArenaEnv, actions: tuple[int, ...], scans_per_cell: int = 32) -> float:
@@ -44,22 +54,43 @@ def nominal_path_expected(env: ArenaEnv, actions: tuple[int, ...], scans_per_cel
     return total
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
     parser.add_argument("--cases", default="1v1,1v2")
     parser.add_argument("--gaps", default="none,mild,strong")
     parser.add_argument("--fields", type=int, default=7, help="field seeds per gap (0 .. N-1)")
     parser.add_argument("--backend", default="twin")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a gap value")
+    parser.add_argument("--dry-run", action="store_true", help="check every input, list what would run, stop")
     args = parser.parse_args(argv)
-    extra = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.set)}
+    if args.fields < 1:
+        parser.error(f"--fields {args.fields}: at least 1 field seed")
+    if bad := [item for item in args.set if "=" not in item or not item.split("=", 1)[0]]:
+        parser.error(f"--set {bad[0]!r}: expected KEY=VALUE (a key of backend.gap, e.g. clutter_rate=0.5)")
+    return args
+
+
+def backend_values(backend: str, gap: str, extra: dict[str, Any], seed: int) -> dict[str, Any]:
+    return {**preset("backend", backend), "gap": {**preset("gap", gap), **extra, "seed": seed}}
+
+
+def check(args: argparse.Namespace, extra: dict[str, Any]) -> list[tuple[str, str]]:
+    """Every case and gap with the overrides, validated as a run would (raises ConfigError, ArenaError)."""
+    cases, gaps = args.cases.split(","), args.gaps.split(",")
+    for case in cases:
+        build_world(case=case)
+    for gap in gaps:
+        build_backend_params(backend_values(args.backend, gap, extra, 0))
+    return [(case, gap) for case in cases for gap in gaps]
+
+
+def survey(args: argparse.Namespace, extra: dict[str, Any]) -> None:
     for case in args.cases.split(","):
         actions = build_arena_env(case=case).oracle.actions
         for gap in args.gaps.split(","):
             lines = []
             for seed in range(args.fields):
-                backend = {**preset("backend", args.backend), "gap": {**preset("gap", gap), **extra, "seed": seed}}
-                env = build_arena_env(case=case, backend=backend)
+                env = build_arena_env(case=case, backend=backend_values(args.backend, gap, extra, seed))
                 lines.append(
                     {
                         "case": case, "gap": gap, "field_seed": seed, "optimal_reward": env.oracle.reward,
@@ -73,5 +104,21 @@ def main(argv: list[str] | None = None) -> None:
             print(json.dumps({"case": case, "gap": gap, "fields": args.fields, "range": ranges}), flush=True)
 
 
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    try:
+        extra = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.set)}
+        planned = check(args, extra)
+        if args.dry_run:
+            for case, gap in planned:
+                print(json.dumps({"case": case, "gap": gap, "fields": args.fields, "backend": args.backend, **extra}))
+            return 0
+        survey(args, extra)
+    except (ConfigError, ArenaError, yaml.YAMLError) as err:
+        print(f"{PROG}: {str(err).splitlines()[0]}", file=sys.stderr)
+        return 2
+    return 0
+
+
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
