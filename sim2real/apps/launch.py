@@ -59,12 +59,15 @@ def launch(
         RunDirRefused, CannotResume: refused before anything was changed.
         RunSetupError, RobotUnavailable, KeyboardInterrupt, OSError: while setting up (nothing recorded yet).
     """
+    from sim2real.experiment.runner.setup import SetupClock
+
     with claim_run_dir(run_dir, resume=resume):  # before connecting to any robot
+        setup = SetupClock.start()  # set-up: world, backend connection, agent, warm start, restore, compile
         built = build_run(cfg if isinstance(cfg, DictConfig) else cfg(), run_dir)
         if not resume:  # a resumed run says so once its checks have passed (sim2real.experiment.runner.run)
             log.info("starting a run in %s", run_dir)
         try:
-            run_training(built.spec, built.env, built.agent, resume=resume)
+            run_training(built.spec, built.env, built.agent, resume=resume, setup=setup)
         except RunStopped as err:
             if resume or err.episodes_kept:
                 log.error("%s", err)

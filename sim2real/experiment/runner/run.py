@@ -2,12 +2,14 @@
 
 Files in the run dir: ``episodes.csv`` (one row per episode, flushed as it ends), ``steps.csv`` (one row per
 iteration), ``diagnostics.jsonl`` (what the agent's ``end_episode`` reported, one JSON object per training
-episode), ``checkpoint.pt`` (after every episode). :func:`run_training` continues from the checkpoint when
-asked to resume; an interruption (Ctrl-C, :class:`~sim2real.robots.base.RobotUnavailable`) keeps every finished
-episode, drops the partial one and raises :class:`RunStopped`. So does a stop signal (SIGTERM, SIGHUP:
-:mod:`sim2real.core.stopping`) and a run dir that can no longer be written (a full disk): the temporary checkpoint
-is removed and the files are cut back to the last checkpoint, so the run resumes exactly once there is space (or,
-when no episode had been recorded, starts again).
+episode), ``checkpoint.pt`` (after every episode), ``setup.csv`` (one row per process that worked on the run: its
+set-up and compile time, :mod:`sim2real.experiment.runner.setup`). Before the first episode of each process the
+agent's :meth:`~sim2real.agents.base.Preparable.prepare` runs (compiling), so no episode's ``compute_s`` holds
+it. :func:`run_training` continues from the checkpoint when asked to resume; an interruption (Ctrl-C,
+:class:`~sim2real.robots.base.RobotUnavailable`) keeps every finished episode, drops the partial one and raises
+:class:`RunStopped`. So does a stop signal (SIGTERM, SIGHUP: :mod:`sim2real.core.stopping`) and a run dir that can
+no longer be written (a full disk): the temporary checkpoint is removed and the files are cut back to the last
+checkpoint, so the run resumes exactly once there is space (or, when no episode had been recorded, starts again).
 
 One process per run dir: :func:`run_training` claims the run dir
 (:func:`~sim2real.experiment.runner.rundir.claim_run_dir`) for its whole life, and a fresh start refuses a run dir
@@ -27,16 +29,24 @@ from typing import Any
 
 import gymnasium as gym
 
-from sim2real.agents.base import Agent
+from sim2real.agents.base import Agent, prepare_agent
 from sim2real.core.stopping import stop_reason
 from sim2real.experiment.runformat.checkpoint import CheckpointError, RunPosition, load_checkpoint, save_checkpoint
 from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS, episode_row
 from sim2real.experiment.runformat.layout import APPENDED_LOGS, DIAGNOSTICS_JSONL, RunDir
-from sim2real.experiment.runformat.tables import CsvTable, JsonLines, RunFileWriteError, finished_rows, truncate_file
+from sim2real.experiment.runformat.tables import (
+    CsvTable,
+    JsonLines,
+    RunFileWriteError,
+    finished_rows,
+    truncate_file,
+    writing,
+)
 from sim2real.experiment.runner.episode import run_episode
 from sim2real.experiment.runner.progress import Progress
 from sim2real.experiment.runner.rundir import RunExists, claim_run_dir
 from sim2real.experiment.runner.seeding import capture_rng, restore_rng
+from sim2real.experiment.runner.setup import SetupClock, append_setup_row, next_session, setup_row
 from sim2real.robots.base import RobotUnavailable
 
 log = logging.getLogger("sim2real.train")
@@ -256,8 +266,12 @@ def _episodes_done(spec: RunSpec, position: RunPosition) -> int:
     return position.episode + (spec.train_episodes if position.phase == "test" else 0)
 
 
-def run_training(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool = False) -> RunPosition:
+def run_training(
+    spec: RunSpec, env: gym.Env, agent: Agent, resume: bool = False, *, setup: SetupClock | None = None
+) -> RunPosition:
     """Run (or continue) the whole run; returns the final position (phase ``done``).
+
+    ``setup``: when this process's set-up began (the caller starts it before building env and agent); None: now.
 
     Raises:
         RunDirRefused: another process holds the run dir, or a fresh start (``resume`` False) into a run dir that
@@ -266,11 +280,26 @@ def run_training(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool = False
         RunStopped: on a stop signal (Ctrl-C: exit code 130, SIGTERM 143, SIGHUP 129), when the robot becomes
             unavailable or the run dir can no longer be written (exit code 3).
     """
+    clock = setup or SetupClock.start()
     with claim_run_dir(spec.run_dir, resume=resume):
-        return _run_locked(spec, env, agent, resume)
+        return _run_locked(spec, env, agent, resume, clock)
 
 
-def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> RunPosition:
+def _finish_setup(spec: RunSpec, agent: Agent, *, resume: bool, clock: SetupClock, position: RunPosition) -> None:
+    """The agent's set-up work (compiling), then this process's row in setup.csv, just before its first episode."""
+    preparation = prepare_agent(agent)
+    path = RunDir(spec.run_dir).setup_csv
+    row = setup_row(
+        clock=clock,
+        session=next_session(path, resume=resume),
+        resumed_at=_episodes_done(spec, position),
+        preparation=preparation,
+    )
+    with writing(path):  # a full disk: reported as the other run files are
+        append_setup_row(path, row)
+
+
+def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool, clock: SetupClock) -> RunPosition:
     position, files = _start(spec, env, agent, resume)
     if resume:
         log.info("continuing the run in %s at %s episode %d", spec.run_dir, position.phase, position.episode)
@@ -278,6 +307,8 @@ def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> RunP
     total = spec.train_episodes + spec.eval_episodes
     progress = Progress(total, _episodes_done(spec, position), spec.progress, spec.log_every)
     try:
+        if position.phase != "done":
+            _finish_setup(spec, agent, resume=resume, clock=clock, position=position)
         while position.phase != "done":
             phase, episode = position.phase, position.episode
             first = (phase, episode) == ("train" if spec.train_episodes else "test", 0)
