@@ -108,13 +108,13 @@ def unwritable(path: Path) -> str:
 @contextmanager
 def claim_run_dir(run_dir: Path, *, resume: bool = False) -> Iterator[None]:
     """Hold ``run_dir`` for the block, refusing what must not be written: the one check of train, eval, resume and
-    sweeps (re-entrant: the runner claims again inside the CLI's claim).
+    sweeps (re-entrant: the runner claims again inside the CLI's claim). A refusal changes nothing in the run dir
+    (the lock file aside, which names its holder).
 
     Raises:
         RunDirUnwritable: ``run_dir`` is a file or cannot be written.
         RunDirInUse: another live process holds it.
         RunExists: a fresh start (``resume`` False) into a run dir that holds a run.
-        Nothing in the run dir was changed by a refusal (the lock file aside, which names its holder).
     """
     if why := unwritable(run_dir):
         raise RunDirUnwritable(f"{why}; a run dir must be a folder this process can write. Nothing was changed")
