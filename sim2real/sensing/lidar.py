@@ -106,7 +106,7 @@ def cast_rays(
     angles = np.asarray(angles, dtype=float)
     settings = np.array([origin[0], origin[1], max_range, 0.0, 0.0, 0.0, 0.0, 0.0])
     zeros = _zeros(angles.shape[0])
-    with np.errstate(divide="ignore", invalid="ignore"):  # rays parallel to a box's side divide by zero
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # rays parallel to a box side: inf slabs
         distance, index = compiled().scan(np.cos(angles), np.sin(angles), boxes.ray_table, settings, zeros, zeros)
     return distance, index
 
@@ -166,6 +166,6 @@ def simulate_scan(
         if spec.dropout > 0:
             u, dropout = rng.random(spec.beams), spec.dropout
     settings = np.array([laser.x, laser.y, spec.range_max, 1.0, noise, dropout, 0.0, spec.range_min])
-    with np.errstate(divide="ignore", invalid="ignore"):  # rays parallel to a box's side divide by zero
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # rays parallel to a box side: inf slabs
         ranges, index = compiled().scan(np.cos(angles), np.sin(angles), scene.ray_table, settings, z, u)
     return Scan(ranges, angle_min, increment, spec.range_min, spec.range_max, stamp), index
