@@ -42,6 +42,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import statistics
 import sys
 import tempfile
@@ -144,6 +145,8 @@ def fixed_tests(env, agent, starts: int, solved) -> tuple[float, float | None]:
 
 def run_task(job: dict[str, Any]) -> dict[str, Any]:
     """One seed of one task, as sim2real-train runs it (module docstring); returns its record."""
+    import gymnasium as gym
+
     from sim2real.agents.base import prepare_agent
     from sim2real.agents.random_agent import RandomAgent
     from sim2real.envs.gym_task import make_task_env
@@ -165,7 +168,10 @@ def run_task(job: dict[str, Any]) -> dict[str, Any]:
     preparation = prepare_agent(agent)  # the runner's set-up (compiling), before the first episode
     task_params = validate(cfg).task
     test_env = make_task_env(task_params)  # the fixed starts: a separate env, never the training env
-    random_return, _ = fixed_tests(test_env, RandomAgent(test_env.action_space, job["seed"]), job["fixed_starts"], None)
+    space = test_env.action_space
+    if not isinstance(space, gym.spaces.Discrete | gym.spaces.Box):
+        raise TypeError(f"{job['task']}: a random policy needs a Discrete or Box action space, not {space}")
+    random_return, _ = fixed_tests(test_env, RandomAgent(space, job["seed"]), job["fixed_starts"], None)
     record: dict[str, Any] = {
         "task": job["task"],
         "seed": job["seed"],
@@ -264,40 +270,70 @@ def summarise(results: list[dict[str, Any]], jobs: list[dict[str, Any]]) -> dict
     return summary
 
 
+def check_job(job: dict[str, Any]) -> None:
+    """Compose and validate the job's config as sim2real-train would (the message names the key), and its numbers.
+
+    Raises:
+        ValueError: a bad value, naming it.
+    """
+    from sim2real.experiment.factory import validate
+
+    if job["episodes"] < 1:
+        raise ValueError(f"{job['task']}: --episodes = {job['episodes']} must be >= 1")
+    if job["threshold"] is not None and not math.isfinite(job["threshold"]):
+        raise ValueError(f"{job['task']}: --threshold = {job['threshold']} must be a finite number")
+    try:
+        cfg = compose_run(
+            task=job["task"], preset=job["preset"], seed=job["seed"], episodes=job["episodes"],
+            eval_episodes=job["eval_episodes"], algo=job["algo"], overrides=job["overrides"],
+            config_dir=job["config_dir"],
+        )  # fmt: skip
+    except Exception as err:  # Hydra's own errors: an unknown task or preset, a bad override
+        lines = str(err).splitlines()
+        options = [line.strip() for line in lines if line.startswith("\t") and "provider=" not in line]
+        hint = f" (available: {', '.join(options)})" if options else ""
+        raise ValueError(f"{job['task']}: {lines[0] if lines else repr(err)}{hint}") from err
+    sections = validate(cfg)
+    if sections.task.is_arena:
+        raise ValueError(f"{job['task']}: the arena has its own benchmark, scripts/bench_pilco.py")
+    if sections.algo.name != "pilco":
+        raise ValueError(f"{job['task']}: --preset {job['preset']} is not a Deep PILCO preset (algo.name = pilco)")
+
+
 def make_jobs(args: argparse.Namespace) -> list[dict[str, Any]]:
+    """One job per task and seed, each checked (:func:`check_job`)."""
     import gymnasium as gym
 
     algo = {k: yaml.safe_load(v) for k, _, v in (item.partition("=") for item in args.set)}
+    seeds = parse_seeds(args.seeds, args.first_seed)
     jobs = []
-    for task in args.tasks.split(","):
+    for task in [t for t in args.tasks.split(",") if t]:
         spec = TASKS.get(task, {"episodes": 10, "threshold": None, "preset": "pilco_control"})
-        threshold = per_task(args.threshold, task, spec["threshold"])
-        if threshold is None and task not in TASKS:  # a task of the user's: its env's own threshold
-            cfg = compose_run(
-                task=task, preset=per_task(args.preset, task, spec["preset"]), seed=0, episodes=1, eval_episodes=0,
-                algo={}, overrides=args.override, config_dir=args.config_dir,
-            )  # fmt: skip
-            threshold = gym.spec(cfg.task.env_id).reward_threshold if cfg.task.env_id else None
-        for seed in parse_seeds(args.seeds, args.first_seed):
-            jobs.append(
-                {
-                    "task": task,
-                    "seed": seed,
-                    "episodes": int(per_task(args.episodes, task, spec["episodes"])),
-                    "preset": str(per_task(args.preset, task, spec["preset"])),
-                    "threshold": None if threshold is None else float(threshold),
-                    "solved": spec.get("solved"),
-                    "eval_episodes": args.eval_episodes,
-                    "fixed_starts": args.fixed_starts,
-                    "algo": algo,
-                    "overrides": list(args.override),
-                    "config_dir": args.config_dir,
-                }
-            )
+        base = {
+            "task": task,
+            "seed": seeds[0],
+            "episodes": int(per_task(args.episodes, task, spec["episodes"])),
+            "preset": str(per_task(args.preset, task, spec["preset"])),
+            "threshold": per_task(args.threshold, task, spec["threshold"]),
+            "solved": spec.get("solved"),
+            "eval_episodes": args.eval_episodes,
+            "fixed_starts": args.fixed_starts,
+            "algo": algo,
+            "overrides": list(args.override),
+            "config_dir": args.config_dir,
+        }
+        if base["threshold"] is not None:
+            base["threshold"] = float(base["threshold"])
+        check_job(base)
+        if base["threshold"] is None and task not in TASKS:  # a task of the user's: its env's own threshold
+            cfg = compose_run(**{k: base[k] for k in ("task", "preset", "seed", "episodes", "eval_episodes")},
+                              algo={}, overrides=base["overrides"], config_dir=base["config_dir"])  # fmt: skip
+            base["threshold"] = gym.spec(cfg.task.env_id).reward_threshold
+        jobs += [{**base, "seed": seed} for seed in seeds]
     return jobs
 
 
-def main(argv: list[str] | None = None) -> None:
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--tasks", default=DEFAULT_TASKS, help="comma-separated task= names")
     parser.add_argument("--seeds", default="3", help="a count (from --first-seed), a range 0-9 or a list 3,5,8")
@@ -311,9 +347,38 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--set", action="append", default=[], help="algo override key=value (repeatable)")
     parser.add_argument("--override", action="append", default=[], help="any other override, e.g. task.step_s=0")
     parser.add_argument("--jobs", type=int, default=1, help="parallel runs (one core each)")
+    parser.add_argument("--dry-run", action="store_true", help="check every input, print the jobs, run nothing")
     parser.add_argument("--verbose", action="store_true", help="print every run's record to stderr")
     args = parser.parse_args(argv)
-    jobs = make_jobs(args)
+    for name in ("eval_episodes", "fixed_starts", "first_seed"):
+        if getattr(args, name) < 0:
+            parser.error(f"--{name.replace('_', '-')} = {getattr(args, name)} must be >= 0")
+    if not 1 <= args.jobs <= 64:
+        parser.error(f"--jobs = {args.jobs} must be between 1 and 64")
+    try:
+        seeds = parse_seeds(args.seeds, args.first_seed)
+    except ValueError:
+        parser.error(f"--seeds = {args.seeds!r}: give a count (3), a range (0-9) or a list (3,5,8)")
+    if not seeds or min(seeds) < 0:
+        parser.error(f"--seeds = {args.seeds!r} names no seeds (or a negative one)")
+    if args.config_dir is not None and not Path(args.config_dir).is_dir():
+        parser.error(f"--config-dir = {args.config_dir!r} is not a folder")
+    for item in args.set:
+        if "=" not in item:
+            parser.error(f"--set {item!r}: give key=value")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    try:
+        jobs = make_jobs(args)
+    except (ValueError, yaml.YAMLError) as err:
+        print(f"bench_pilco_gym: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+    if args.dry_run:
+        print(json.dumps({"jobs": jobs}))
+        return
     start = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         results = list(pool.map(_job, jobs))

@@ -62,3 +62,40 @@ def test_the_benchmark_reports_the_runners_own_test(train_cli, tmp_path):
     summary = bench.summarise([record], [job])["pendulum"]
     assert summary["runner_test_mean"] == [record["runner_test_mean"]]
     assert summary["runner_test_min"] == [min(record["runner_test"])]
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--tasks", "nosuch"], "Could not find 'task/nosuch' (available: arena, cartpole"),
+        (["--tasks", "pendulum", "--preset", "dqn"], "not a Deep PILCO preset"),
+        (["--tasks", "pendulum", "--episodes", "0"], "--episodes = 0 must be >= 1"),
+        (["--tasks", "pendulum", "--set", "particles=1"], "algo.particles = 1 must be at least 2"),
+        (["--tasks", "arena"], "the arena has its own benchmark"),
+    ],
+)
+def test_bad_inputs_stop_with_one_line_naming_them(args, message, capsys):
+    bench = load_bench()
+    with pytest.raises(SystemExit) as stop:
+        bench.main([*args, "--dry-run"])
+    assert stop.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_bad_numbers_are_refused_by_the_parser(capsys):
+    bench = load_bench()
+    for args in (["--seeds", "3-x"], ["--jobs", "0"], ["--eval-episodes", "-1"], ["--config-dir", "/nonexistent"]):
+        with pytest.raises(SystemExit) as stop:
+            bench.parse_args(args)
+        assert stop.value.code == 2
+
+
+def test_dry_run_plans_a_task_from_a_config_dir(tmp_path, capsys):
+    (tmp_path / "task").mkdir()
+    (tmp_path / "task" / "mine.yaml").write_text("name: mine\nenv_id: Acrobot-v1\nmodel: my_tasks:acrobot\n")
+    bench = load_bench()
+    bench.main(["--tasks", "mine", "--config-dir", str(tmp_path), "--seeds", "3-4", "--preset", "pilco_balance",
+                "--dry-run"])  # fmt: skip
+    jobs = json.loads(capsys.readouterr().out.splitlines()[-1])["jobs"]
+    assert [job["seed"] for job in jobs] == [3, 4]
+    assert {job["threshold"] for job in jobs} == {-100.0}  # Acrobot-v1's registered reward_threshold

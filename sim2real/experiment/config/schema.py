@@ -14,6 +14,7 @@ CLI runs them by building every parameter object before anything is written.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from enum import StrEnum
 from importlib.resources import files
@@ -23,7 +24,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, OmegaConf
 
 from sim2real.agents.registry import ALGORITHMS, params_class
-from sim2real.core.checks import at_least, non_negative, one_of, require
+from sim2real.core.checks import at_least, at_most, non_negative, one_of, require
 from sim2real.envs.gym_task import TaskParams, run_labels
 from sim2real.robots.ros.params import RosParams
 from sim2real.robots.sim import SimParams
@@ -36,12 +37,12 @@ from sim2real.world.case import Case
 class TrainSection:
     """``train.*``: the training phase."""
 
-    #: training episodes; ``conf/config.yaml`` sets it to ``${algo.train_episodes}``, each algorithm's own default
-    #: (Deep PILCO 30, DQL and random 400: the paper stopped its real-robot DQL runs at 400)
-    episodes: int = 400
+    #: training episodes; null = the algorithm's own default, ``algo.train_episodes`` (Deep PILCO 30, DQL and
+    #: random 400: the paper stopped its real-robot DQL runs at 400)
+    episodes: int | None = None
 
     def __post_init__(self) -> None:
-        at_least("train.episodes", self.episodes, 1)
+        at_least("train.episodes", self.episodes, 1, optional=True)
 
 
 @dataclass
@@ -105,6 +106,17 @@ class TransferSection:
 MAX_SEED = 2**32 - 1
 
 
+def max_torch_threads() -> int:
+    """The most torch threads a run may ask for: four per core of this machine (more only thrash, and a huge
+    number exhausts the machine's thread limit for every process on it)."""
+    return 4 * (os.cpu_count() or 1)
+
+
+def check_torch_threads(value: int) -> None:
+    at_least("torch_threads", value, 1)
+    at_most("torch_threads", value, max_torch_threads(), why=f"4 per core of this machine's {os.cpu_count()} cores")
+
+
 @dataclass
 class TrainConfig:
     """The primary config of ``sim2real-train`` (``conf/config.yaml``)."""
@@ -115,8 +127,7 @@ class TrainConfig:
     resume: str | None = None  #: a run dir to continue (``sim2real-train resume=<run dir>``)
     output: OutputSection = field(default_factory=OutputSection)
     torch_threads: int = 1  #: torch.set_num_threads; 1 is fastest for these tiny networks
-    #: torch.set_flush_denormal: denormal floats (trained networks produce them) made Deep PILCO's fits 2-3x slower
-    #: on x86
+    #: torch.set_flush_denormal: trained networks produce denormal floats, which slow Deep PILCO's fits on x86
     torch_flush_denormal: bool = True
     #: the environment: the built-in arena (default) or a Gymnasium task (``task=pendulum``)
     task: TaskParams = field(default_factory=TaskParams)
@@ -128,7 +139,7 @@ class TrainConfig:
     algo: Any = MISSING  #: the learning algorithm and its settings
 
     def __post_init__(self) -> None:
-        at_least("torch_threads", self.torch_threads, 1)
+        check_torch_threads(self.torch_threads)
         require(
             0 <= self.seed <= MAX_SEED,
             f"seed = {self.seed} must lie in 0..{MAX_SEED} (numpy and tianshou take 32-bit seeds)",
@@ -146,6 +157,9 @@ class EvalAppConfig:
     torch_threads: int = 1  #: torch.set_num_threads, as in sim2real-train
     torch_flush_denormal: bool = True  #: torch.set_flush_denormal, as in sim2real-train
     backend: Any = MISSING  #: where the run's agent is tested (default ``twin``)
+
+    def __post_init__(self) -> None:
+        check_torch_threads(self.torch_threads)
 
 
 def packaged_options(group: str) -> list[str]:
