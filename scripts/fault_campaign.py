@@ -28,6 +28,7 @@ import argparse
 import contextlib
 import json
 import os
+import re
 import shutil
 import signal
 import socket
@@ -112,7 +113,11 @@ def bad_inputs(f: dict[str, str]) -> list[tuple[str, list[str]]]:
         "algo=nope", "case=nope", "backend=nope", "gap=nope", "transfer.mode=finetune", "transfer.mode=zero_shot",
         "transfer.source=/nonexistent", "task=nope",
     ]  # fmt: skip
-    cases = [(f"train {o}", [*TRAIN, "algo=dqn", o, "train.episodes=1"]) for o in train]
+
+    def short(override: str) -> list[str]:  # one training episode, unless the override sets the count itself
+        return [] if override.startswith("train.episodes") else ["train.episodes=1"]
+
+    cases = [(f"train {o}", [*TRAIN, "algo=dqn", *short(o), o]) for o in train]
     pilco = ["algo.model_lr=10", "algo.policy_lr=1e308", "algo.particles=1", "algo.dropout=1.0", "algo.compile=maybe"]
     cases += [(f"train pilco {o}", [*TRAIN, "algo=pilco", o, "train.episodes=1"]) for o in pilco]
     ros = ["backend.settle_s=1e10", "backend.port=0", "backend.port=70000", "backend.goal_retries=1000000",
@@ -136,7 +141,7 @@ def bad_inputs(f: dict[str, str]) -> list[tuple[str, list[str]]]:
         ("fresh run into a finished run", [*TRAIN, "algo=random", f"hydra.run.dir={f['finished']}"]),
         ("run dir is a file", [*TRAIN, "algo=random", f"hydra.run.dir={f['file']}"]),
         ("sweep dir is a file", [*TRAIN, "-m", "algo=random", "seed=0,1", f"hydra.sweep.dir={f['file']}"]),
-        ("sweep with a bad job", [*TRAIN, "-m", "algo=random", "train.episodes=1", "eval.episodes=0", "seed=0,-1"]),
+        ("sweep of bad jobs", [*TRAIN, "-m", "algo=random", "train.episodes=1", "eval.episodes=0", "seed=-1,-2"]),
         ("eval without run=", [*EVAL, "backend=twin"]),
         ("eval run=nope", [*EVAL, "run=nope"]),
         ("eval run=<file>", [*EVAL, f"run={f['file']}"]),
@@ -167,13 +172,15 @@ def bad_inputs(f: dict[str, str]) -> list[tuple[str, list[str]]]:
     return cases
 
 
-def check_bad_inputs(selected: Callable[[str], bool]) -> list[Result]:
+def check_bad_inputs(selected: Callable[[str], bool], only: str = "") -> list[Result]:
     results = []
     with sandbox() as folder:
         f = fixtures(folder)
         for name, argv in bad_inputs(f):
             if not selected("bad"):
                 break
+            if only not in name:
+                continue
             before = tree(folder)
             done = run(argv, folder, timeout=240)
             output = done.stdout + done.stderr
@@ -304,6 +311,16 @@ def check_signals(rounds: int) -> list[Result]:
 
 
 # ------------------------------------------------------------------------------------- concurrent starts
+def ran_jobs(code: int, err: str, jobs: int) -> list[int] | None:
+    """The jobs a sweep says it ran: all of them for exit 0, the report's list for exit 2 (None: neither)."""
+    if code == 0:
+        return list(range(jobs))
+    said = re.search(r"\((?:job\(s\) ([\d, ]+) ran|no job ran)\)", err)
+    if code != 2 or said is None:
+        return None
+    return [int(j) for j in said.group(1).split(",")] if said.group(1) else []
+
+
 def check_concurrent(rounds: int) -> list[Result]:
     results = []
     with sandbox() as folder:
@@ -328,11 +345,11 @@ def check_concurrent(rounds: int) -> list[Result]:
             outputs = [p.communicate(timeout=600) for p in both]
             jobs = sorted(sweep.glob("*/episodes.csv"))
             once = len(jobs) == 4 and all(len(pd.read_csv(j)) == 2 for j in jobs)
-            consistent = all(
-                (p.returncode == 0) == ("skipped" not in err) and p.returncode in (0, 2)
-                for p, (_, err) in zip(both, outputs, strict=True)
-            )
-            detail = {"rc": [p.returncode for p in both], "jobs": len(jobs)}
+            ran = [ran_jobs(p.returncode, err, 4) for p, (_, err) in zip(both, outputs, strict=True)]
+            # each sweep reports its own jobs: together they ran every job exactly once
+            together = sorted(job for jobs_ran in ran for job in (jobs_ran or []))
+            consistent = all(r is not None for r in ran) and together == [0, 1, 2, 3]
+            detail = {"rc": [p.returncode for p in both], "jobs": len(jobs), "ran": ran}
             results.append(Result(f"two sweeps into one sweep dir #{i}", "concurrent", once and consistent, detail))
             print(json.dumps(vars(results[-1])), flush=True)
     return results
@@ -370,12 +387,14 @@ def check_disks() -> list[Result]:
                 moved = folder / f"moved_{len(results)}"
                 if run_dir.exists():
                     shutil.copytree(run_dir, moved)  # onto a roomy disk
-            left_tmp = moved.exists() and (moved / ".checkpoint.pt.tmp").exists()
+            kept = moved.exists()  # a run dir is left only when an episode was recorded
+            left_tmp = kept and (moved / ".checkpoint.pt.tmp").exists()
             again = run([*TRAIN, f"resume={moved}"] if moved.exists() else [*TRAIN, *dqn, f"hydra.run.dir={moved}"],
                         folder)  # fmt: skip
             ok = stopped.returncode == 3 and "Traceback" not in stopped.stdout + stopped.stderr and not left_tmp
             ok = ok and again.returncode == 0 and same_rows(moved, reference)
-            detail = {"rc": stopped.returncode, "then": again.returncode, "kept_dir": moved.exists()}
+            ok = ok and kept == (name != "first checkpoint")
+            detail = {"rc": stopped.returncode, "then": again.returncode, "kept_dir": kept}
             results.append(Result(f"disk full at {name}", "disk", ok, detail))
             print(json.dumps(vars(results[-1])), flush=True)
         with tmpfs("1m", read_only=True) as disk:
@@ -398,6 +417,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--kills", type=int, default=5, help="SIGKILLs per algorithm")
     parser.add_argument("--rounds", type=int, default=2, help="rounds of the signal and concurrency cases")
     parser.add_argument("--list", action="store_true", help="list the bad inputs and the other cases, run nothing")
+    parser.add_argument("--case", default="", help="bad inputs: only those whose name contains this text")
     args = parser.parse_args(argv)
     if bad := [k for k in args.only if k not in KINDS]:
         parser.error(f"--only {bad[0]}: one of {', '.join(KINDS)}")
@@ -415,9 +435,14 @@ def main(argv: list[str] | None = None) -> int:
 
     began = time.monotonic()
     results: list[Result] = []
-    for kind, check in (("bad", lambda: check_bad_inputs(selected)), ("kill", lambda: check_kills(args.kills)),
-                        ("signal", lambda: check_signals(args.rounds)),
-                        ("concurrent", lambda: check_concurrent(args.rounds)), ("disk", check_disks)):  # fmt: skip
+    checks: list[tuple[str, Callable[[], list[Result]]]] = [
+        ("bad", lambda: check_bad_inputs(selected, args.case)),
+        ("kill", lambda: check_kills(args.kills)),
+        ("signal", lambda: check_signals(args.rounds)),
+        ("concurrent", lambda: check_concurrent(args.rounds)),
+        ("disk", check_disks),
+    ]
+    for kind, check in checks:
         if selected(kind):
             results += check()
     bad = [r for r in results if r.kind == "bad input"]

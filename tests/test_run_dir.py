@@ -131,6 +131,21 @@ def test_resume_without_checkpoint_and_without_finished_episodes_starts_from_the
     pd.testing.assert_frame_equal(resumed.drop(columns=timed), reference.drop(columns=timed))
 
 
+def test_a_kill_between_the_first_row_and_the_first_checkpoint_resumes_exactly(train_cli, tmp_path, capsys):
+    """The one row a kill can leave without any checkpoint is dropped, as any row after the last checkpoint."""
+    run_dir = tmp_path / "run"
+    assert train_cli([*DQN, "train.episodes=2", f"hydra.run.dir={run_dir}"]) == 0
+    reference = pd.read_csv(run_dir / "episodes.csv")
+    (run_dir / "checkpoint.pt").unlink()
+    lines = (run_dir / "episodes.csv").read_text().splitlines(keepends=True)
+    (run_dir / "episodes.csv").write_text("".join(lines[:2]))  # the first row written, then killed
+    assert train_cli([f"resume={run_dir}"]) == 0
+    assert "its checkpoint was not (the run was killed in between): it is dropped" in capsys.readouterr().out
+    timed = ["compute_s", "wall_s"]
+    resumed = pd.read_csv(run_dir / "episodes.csv")
+    pd.testing.assert_frame_equal(resumed.drop(columns=timed), reference.drop(columns=timed))
+
+
 @pytest.mark.parametrize(
     ("damage", "expected"),
     [
@@ -231,3 +246,11 @@ def test_a_sweep_reports_its_own_jobs_beside_a_sweep_running_into_the_same_dir(t
     assert "the other sweep" not in err and (others / "000002.skipped.txt").is_file()
     assert [len(pd.read_csv(sweep / job / "episodes.csv")) for job in ("0_random_1v2_sim_s0", "2_random_1v2_sim_s2")]
     assert not (held / "episodes.csv").exists()
+
+
+def test_a_sweep_whose_every_job_is_refused_leaves_no_sweep_dir(train_cli, tmp_path, capsys) -> None:
+    sweep = tmp_path / "outputs" / "day" / "sweep"
+    args = ["-m", "algo=random", "train.episodes=1", "seed=-1,-2", f"hydra.sweep.dir={sweep}"]
+    assert train_cli(args) == 2
+    assert "2 job(s) of this sweep were skipped (no job ran)" in capsys.readouterr().err
+    assert not (tmp_path / "outputs").exists()

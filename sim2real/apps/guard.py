@@ -14,6 +14,7 @@ their own jobs.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import socket
@@ -73,6 +74,7 @@ class RunDirGuard(Callback):
 
     def __init__(self, program: str = "sim2real-train") -> None:
         self.program = program
+        self._new_sweep_folders: list[Path] = []
 
     def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
         if OmegaConf.select(config, "resume") not in (None, ""):
@@ -97,17 +99,23 @@ class RunDirGuard(Callback):
                 "with resume=<job dir>. Nothing was changed",
             )
         os.environ[SWEEP_ID_ENV] = f"{socket.gethostname()}-{os.getpid()}-{time.time_ns()}"
+        self._new_sweep_folders = new_folders(sweep_dir)
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
-        folder = _notes(Path(str(OmegaConf.select(config, "hydra.sweep.dir"))))
+        sweep_dir = Path(str(OmegaConf.select(config, "hydra.sweep.dir")))
+        folder = _notes(sweep_dir)
         notes = {p.name: p.read_text(encoding="utf-8").strip() for p in sorted(folder.glob("*.txt"))}
         shutil.rmtree(folder, ignore_errors=True)
-        with_notes = folder.parent
-        if with_notes.is_dir() and not any(with_notes.iterdir()):
-            with_notes.rmdir()
+        with contextlib.suppress(OSError):  # other sweeps' notes are in it: leave it
+            (sweep_dir / SWEEP_JOBS).rmdir()
         os.environ.pop(SWEEP_ID_ENV, None)
         ran = [int(name.split(".")[0]) for name in notes if f".{_RAN}." in name]
         skipped = [text for name, text in notes.items() if f".{_SKIPPED}." in name]
+        if skipped and not ran:  # nothing was recorded: no sweep dir is left (nor the dated folders made for it)
+            (sweep_dir / "multirun.yaml").unlink(missing_ok=True)
+            for created in self._new_sweep_folders:
+                with contextlib.suppress(OSError):
+                    created.rmdir()
         if skipped:
             lines = "\n  ".join(skipped)
             ran_text = f"job(s) {', '.join(map(str, ran))} ran" if ran else "no job ran"

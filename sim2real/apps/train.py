@@ -94,11 +94,6 @@ def _hydra_main(cfg: DictConfig) -> None:
         sys.exit(code)
 
 
-def _resume_target(args: Sequence[str]) -> str | None:
-    values = [a.split("=", 1)[1] for a in args if a.startswith("resume=")]
-    return values[-1] if values and values[-1] not in ("", "null") else None
-
-
 def _load_saved_config(config_file: Path, extra: list[str]) -> DictConfig:
     """The run's own config (the schema supplies keys an older run's config lacks), with ``extra`` overrides."""
     run_dir = config_file.parent.parent

@@ -51,7 +51,10 @@ def _read_map_yaml(path: Path) -> dict:
             f"map file {path} is not a text (YAML) file: arena.map_yaml must name the map's .yaml file, not its image"
         ) from err
     except yaml.YAMLError as err:
-        raise ArenaError(f"map file {path} is not valid YAML: {err}") from err
+        mark = getattr(err, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
+        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise ArenaError(f"map file {path} is not valid YAML{where}: {problem}") from err
     if not isinstance(meta, dict):
         raise ArenaError(f"map file {path} must hold a mapping with keys {_REQUIRED_KEYS} (is it the map's .yaml?)")
     missing = [k for k in _REQUIRED_KEYS if k not in meta]

@@ -53,6 +53,9 @@ log = logging.getLogger("sim2real.train")
 
 #: exit code of a run stopped by its surroundings (the robot unavailable, the run dir no longer writable)
 STOPPED_EXIT = 3
+#: finished rows a run dir can hold without any checkpoint when its process was killed between writing the first
+#: episode's row and its first checkpoint; more mean the checkpoint was lost, and resume refuses
+UNCHECKPOINTED_ROWS = 1
 
 
 @dataclass(frozen=True)
@@ -200,14 +203,18 @@ def _start(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> tuple[Run
         raise CannotResume(f"{err}. Nothing was changed") from err
     if checkpoint is None:
         paths = RunDir(spec.run_dir)
-        if resume and (rows := finished_rows(paths.episodes_csv)):
+        rows = finished_rows(paths.episodes_csv) if resume else 0
+        if rows > UNCHECKPOINTED_ROWS:
             raise CannotResume(
                 f"{paths.checkpoint} is missing, but {paths.episodes_csv} holds {rows} "
                 "finished episode(s): without the checkpoint the agent's state is lost and the run cannot continue "
                 "exactly (starting again would redo and overwrite them). Nothing was changed; to start again, move "
                 f"{spec.run_dir} aside (its rows stay readable there) and run the command again"
             )
-        if resume:
+        if rows:  # killed between the first episode's row and its checkpoint: that row goes, as any unsaved one
+            log.warning("%s: the first episode's row was written but its checkpoint was not (the run was killed in "
+                        "between): it is dropped and the run starts from the first episode", spec.run_dir)  # fmt: skip
+        elif resume:
             log.info("%s: no episode had finished and there is no checkpoint: starting from the first episode",
                      spec.run_dir)  # fmt: skip
         files = _open_files(spec.run_dir, None)
