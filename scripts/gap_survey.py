@@ -32,6 +32,7 @@ from sim2real.envs.arena_env import ArenaEnv
 from sim2real.envs.oracle import expected_reward_map
 from sim2real.experiment.config.presets import preset
 from sim2real.experiment.factory import build_arena_env, build_backend_params, build_world
+from sim2real.robots.base import SimulatedField
 from sim2real.world.arena import ArenaError
 
 PROG = "gap_survey.py"
@@ -39,6 +40,8 @@ PROG = "gap_survey.py"
 
 def nominal_path_expected(env: ArenaEnv, actions: tuple[int, ...], scans_per_cell: int = 32) -> float:
     """Summed reward probability along ``actions`` on the field of ``env`` (moves the field blocks: stays)."""
+    if not isinstance(env.backend, SimulatedField):
+        raise TypeError(f"the survey probes a simulated field; {type(env.backend).__name__} has none")
     probe_backend = copy.deepcopy(env.backend)
     probe_backend.reset(env.world.case.start_pose, seed=0)
     nav = env.backend.field.nav_grid

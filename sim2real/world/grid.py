@@ -10,6 +10,7 @@ the field or overlaps a known obstacle or an extra box (an enemy).
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 from enum import StrEnum
@@ -26,7 +27,7 @@ Cell = tuple[int, int]
 #: Action index -> (d_row, d_col): 0 east (+x), 1 north (+y), 2 west (-x), 3 south (-y).
 MOVES: tuple[Cell, ...] = ((0, 1), (1, 0), (0, -1), (-1, 0))
 MOVE_NAMES: tuple[str, ...] = ("east", "north", "west", "south")
-#: Most cells a grid may have: set-up (free cells, the oracle's visibility map) costs about 0.1 ms per cell.
+#: Most cells a grid may have: the set-up (free cells, the oracle's visibility map) grows with every cell.
 MAX_CELLS = 100_000
 
 
@@ -78,13 +79,13 @@ class Grid:
                 f"{self.footprint[0]} x {self.footprint[1]} m robot in {self.describe()}"
             )
 
-    @property
+    @cached_property
     def n_cols(self) -> int:
         if self.cells is not None:
             return int(self.cells[1])
         return int(np.floor(self.arena.width / self.cell_size + self.slack + 1e-9))
 
-    @property
+    @cached_property
     def n_rows(self) -> int:
         if self.cells is not None:
             return int(self.cells[0])
@@ -125,7 +126,7 @@ class Grid:
     def cell_of(self, x: float, y: float) -> Cell:
         """The cell containing map-frame point (x, y) (may lie outside the grid)."""
         ox, oy = self._offset
-        return (int(np.floor((y - oy) / self.cell_size)), int(np.floor((x - ox) / self.cell_size)))
+        return (math.floor((y - oy) / self.cell_size), math.floor((x - ox) / self.cell_size))
 
     def in_grid(self, cell: Cell) -> bool:
         return 0 <= cell[0] < self.n_rows and 0 <= cell[1] < self.n_cols

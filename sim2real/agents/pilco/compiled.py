@@ -19,8 +19,9 @@ import logging
 import os
 import shutil
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import torch
 
@@ -116,7 +117,7 @@ class RolloutRunner:
         self.backend = backend or DEFAULT_BACKEND
         self.enabled = should_compile(mode, steps_per_episode)
         self.new_graphs = 0
-        self._segment = None
+        self._segment: Callable[..., Any] | None = None
 
     @property
     def compiled(self) -> bool:
@@ -180,7 +181,7 @@ class RolloutRunner:
         if self._segment is None:
             use_compile_cache(self.cache_path)
             # a C++ wrapper around the kernels: the Python one cost ~1 us per op (measured: 5.1 -> 4.2 ms per step)
-            options = {"cpp_wrapper": True} if self.backend == "inductor" else None
+            options: dict[str, Any] | None = {"cpp_wrapper": True} if self.backend == "inductor" else None
             self._segment = torch.compile(
                 rollout_segment, fullgraph=True, dynamic=False, backend=self.backend, options=options
             )
