@@ -3,15 +3,24 @@
 The runner owns the episode loop, the clocks, the CSV files and the checkpoints; an agent only acts, observes
 each transition and learns. Time spent inside these methods is the episode's ``compute_s``. An agent with work to
 do before its first episode (compiling) also provides :class:`Preparable`'s ``prepare``: the runner calls it
-during set-up, and its time is recorded in the run's ``setup.csv``, never in an episode.
+during set-up, and its time is recorded in the run's ``setup.csv``, never in an episode. An agent that can start
+from what an earlier run recorded (``algo.init_from``) is :class:`WarmStartable`.
+
+Each algorithm registers (:mod:`sim2real.agents.registry`) a params dataclass that is an
+:class:`AlgorithmParams` and an :class:`AgentFactory` that builds its agent.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Literal, Protocol, TypeAlias, runtime_checkable
+from typing import TYPE_CHECKING, Any, Literal, Protocol, TypeAlias, runtime_checkable
 
+import gymnasium as gym
 import numpy as np
+
+if TYPE_CHECKING:  # torch: only where a model is built
+    from sim2real.envs.model_task import ModelTask
 
 #: an action as an agent gives it: a Discrete space's index, or a Box space's array (the space's shape)
 Action: TypeAlias = int | np.ndarray
@@ -79,3 +88,65 @@ class Preparable(Protocol):
 def prepare_agent(agent: Agent) -> Preparation:
     """Call ``agent.prepare()`` when the agent is :class:`Preparable`; nothing to do otherwise."""
     return agent.prepare() if isinstance(agent, Preparable) else Preparation()
+
+
+class AlgorithmParams(Protocol):
+    """What the runner reads of every algorithm's params dataclass (the schema of ``conf/algo/<name>.yaml``)."""
+
+    #: the algorithm (``algo.name``): its registry entry and the CSV ``algo`` column
+    name: str
+    #: the algorithm's own default of ``train.episodes``
+    train_episodes: int
+
+
+class AgentFactory(Protocol):
+    """An algorithm's ``make_agent``: its agent for ``env``, seeded with ``seed``.
+
+    ``task`` is the task's differentiable model for model-based agents (Deep PILCO), None on the arena (whose
+    model the agent builds from the env) and for model-free ones.
+
+    Raises:
+        ValueError: the env's spaces do not suit the algorithm (or a value only the env can check is out of range).
+        TypeError: a model-based agent got no model of a task it cannot model itself.
+    """
+
+    def __call__(self, params: Any, env: gym.Env, seed: int, *, task: ModelTask | None = None) -> Agent: ...
+
+
+@dataclass(frozen=True)
+class RecordedRun:
+    """What an earlier run recorded, as plain data, for a warm start (``algo.init_from``).
+
+    Attributes:
+        source: the run dir, as given.
+        agent_state: the agent state of its checkpoint (whatever algorithm wrote it); None without a checkpoint.
+        steps: its ``steps.csv`` train rows as columns (column name -> array of shape (N,)), episode by episode in
+            time order; None when it has no steps.csv.
+    """
+
+    source: str
+    agent_state: dict[str, Any] | None
+    steps: Mapping[str, np.ndarray] | None
+
+
+@runtime_checkable
+class WarmStartable(Protocol):
+    """Optional: an agent that can start from what an earlier run recorded (its data, and maybe its model)."""
+
+    def warm_start(self, run: RecordedRun, *, with_model: bool) -> None:
+        """Take ``run``'s data (and its model too when ``with_model``).
+
+        Raises:
+            ValueError: the agent cannot use what ``run`` holds (naming ``run.source``).
+        """
+        ...
+
+
+@runtime_checkable
+class WarmStartSettings(Protocol):
+    """Optional: an algorithm's params that can ask for a warm start."""
+
+    #: the earlier run dir to start from; None: none
+    init_from: str | None
+    #: take its model too, not only its data
+    init_model: bool

@@ -1,7 +1,8 @@
 """Algorithm name (``algo.name`` in the config) -> its parameter schema and its agent factory.
 
-``params`` names a light module's dataclass (the schema of ``conf/algo/<name>.yaml``; importing it must not import
-torch or tianshou, so config errors are reported fast). ``factory`` names
+``params`` names a light module's dataclass (the schema of ``conf/algo/<name>.yaml``, an
+:class:`~sim2real.agents.base.AlgorithmParams`; importing it must not import torch or tianshou, so config errors
+are reported fast). ``factory`` names its :class:`~sim2real.agents.base.AgentFactory`,
 ``make_agent(params, env, seed, *, task=None) -> Agent``, imported only when that algorithm runs; ``task`` is the
 task's differentiable model (:class:`sim2real.envs.model_task.ModelTask`) on a Gymnasium task, None on the arena.
 """
@@ -10,14 +11,16 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass
-from typing import Any
+from typing import cast
+
+from sim2real.agents.base import AgentFactory, AlgorithmParams
 
 
 @dataclass(frozen=True)
 class AlgorithmEntry:
-    params: str  # "module:DataclassName"
-    factory: str  # "module:make_agent"
-    model_based: bool = False  # learns a model and needs the task's differentiable reward (``task=``)
+    params: str  #: ``"module:DataclassName"``
+    factory: str  #: ``"module:make_agent"``
+    model_based: bool = False  #: learns a model and needs the task's differentiable reward (``task=``)
 
 
 ALGORITHMS: dict[str, AlgorithmEntry] = {
@@ -29,7 +32,7 @@ ALGORITHMS: dict[str, AlgorithmEntry] = {
 }
 
 
-def _load(ref: str) -> Any:
+def _load(ref: str) -> object:
     module, name = ref.split(":")
     return getattr(importlib.import_module(module), name)
 
@@ -40,14 +43,14 @@ def _entry(name: str) -> AlgorithmEntry:
     return ALGORITHMS[name]
 
 
-def params_class(name: str) -> type:
+def params_class(name: str) -> type[AlgorithmParams]:
     """The parameter dataclass of algorithm ``name``."""
-    return _load(_entry(name).params)
+    return cast(type[AlgorithmParams], _load(_entry(name).params))
 
 
-def agent_factory(name: str) -> Any:
-    """``make_agent(params, env, seed, *, task=None)`` of algorithm ``name``."""
-    return _load(_entry(name).factory)
+def agent_factory(name: str) -> AgentFactory:
+    """``make_agent(params, env, seed, *, task=None)`` of algorithm ``name`` (imported now)."""
+    return cast(AgentFactory, _load(_entry(name).factory))
 
 
 def is_model_based(name: str) -> bool:

@@ -106,6 +106,11 @@ class ArenaEnv(gym.Env[np.ndarray, int]):
         return self.world.case.episode_length
 
     @property
+    def measures_time(self) -> bool:
+        """Whether the backend measures time on a wall clock (a real robot): :class:`MeasuredClock`."""
+        return self.backend.measures_time
+
+    @property
     def target(self) -> int:
         """n: the number of detected enemies that earns reward 1."""
         target = self.world.case.target

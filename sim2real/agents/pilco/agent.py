@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from sim2real.agents.base import Preparation
+from sim2real.agents.base import Preparation, RecordedRun
 from sim2real.agents.pilco.compiled import RolloutRunner
 from sim2real.agents.pilco.data import RecordedSteps, seed_episodes
 from sim2real.agents.pilco.model import DropoutDynamics, TransitionBatch, fit_model, freeze_dynamics
@@ -137,24 +137,17 @@ class PilcoAgent:
             mode=params.compile, cache_dir=params.compile_cache, steps_per_episode=candidate_steps
         )
 
-    def warm_start(
-        self,
-        *,
-        agent_state: dict[str, Any] | None,
-        steps: RecordedSteps | None,
-        with_model: bool,
-        source: str,
-    ) -> None:
+    def warm_start(self, run: RecordedRun, *, with_model: bool) -> None:
         """Seed the data set from an earlier run (``algo.init_from``): its Deep PILCO state (the exact data set;
         also the model when ``with_model``) or else its recorded train steps. Seeded episodes count towards
         ``random_episodes``. The runner reads the run (:mod:`sim2real.experiment.runner.warm_start`)."""
         episodes, model_state = seed_episodes(
             task=self.task,
             state_format=STATE_FORMAT,
-            agent_state=agent_state,
-            steps=steps,
+            agent_state=run.agent_state,
+            steps=None if run.steps is None else RecordedSteps.from_columns(run.steps),
             with_model=with_model,
-            source=source,
+            source=run.source,
         )
         self.episodes.extend(episodes)
         if model_state is not None:

@@ -10,6 +10,7 @@ rebuilt from them.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,6 +29,15 @@ class RecordedSteps:
     est_y: np.ndarray  #: estimated y after the move, m (map frame)
     detected: np.ndarray  #: enemies detected after the move (N_E, int)
     reward: np.ndarray  #: reward of the move
+
+    @classmethod
+    def from_columns(cls, columns: Mapping[str, np.ndarray]) -> RecordedSteps:
+        """From a steps table's columns (``RecordedRun.steps``: the run format's column names)."""
+        ints, floats = ("episode", "action", "detected"), ("est_x", "est_y", "reward")
+        return cls(
+            **{name: np.asarray(columns[name], dtype=np.int64) for name in ints},
+            **{name: np.asarray(columns[name], dtype=np.float32) for name in floats},
+        )
 
 
 def seed_episodes(

@@ -25,6 +25,7 @@ import gymnasium as gym
 import numpy as np
 
 from sim2real.agents.base import Agent
+from sim2real.envs.capabilities import MeasuredClock
 from sim2real.experiment.runformat.columns import step_row
 
 
@@ -56,8 +57,9 @@ def _reset(env: gym.Env, seed: int | None) -> tuple[np.ndarray, float]:
     start = time.perf_counter()
     obs, info = env.reset(seed=seed)
     measured = time.perf_counter() - start
-    backend = getattr(env.unwrapped, "backend", None)
-    return obs, measured if getattr(backend, "measures_time", False) else float(info.get("exec_s", 0.0))
+    unwrapped = env.unwrapped
+    timed = isinstance(unwrapped, MeasuredClock) and unwrapped.measures_time
+    return obs, measured if timed else float(info.get("exec_s", 0.0))
 
 
 def run_episode(
