@@ -12,7 +12,7 @@ os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
 from support.run_dirs import HEADER, episode_line, write_run
 
 from sim2real.analysis.groups import group_runs, primary_groups
-from sim2real.analysis.runs import discover_runs, load_run
+from sim2real.analysis.runs import RunSkipped, discover_runs, load_run
 from sim2real.experiment.runformat.columns import STEP_COLUMNS
 
 
@@ -81,13 +81,13 @@ def test_non_numeric_rows_are_dropped(tmp_path: Path) -> None:
     assert "dropped 1 row" in warn[0]
 
 
-def test_config_interpolations_are_resolved_and_an_unresolvable_one_is_named(tmp_path: Path) -> None:
+def test_config_interpolations_are_resolved_and_an_unresolvable_one_skips_the_run_naming_it(tmp_path: Path) -> None:
     run_dir = write_run(tmp_path / "r", seed=3, config_extra={"backend": {"gap": {"seed": "${seed}"}}})
     warn: list[str] = []
     assert load_run(run_dir, warn).config["backend"]["gap"]["seed"] == 3 and not warn  # a multirun's override
     bad = write_run(tmp_path / "bad", config_extra={"backend": {"gap": {"seed": "${nowhere}"}}})
-    assert load_run(bad, warn).config["backend"]["gap"]["seed"] == "${nowhere}"
-    assert "interpolations left unresolved" in warn[0] and "config.yaml" in warn[0]
+    with pytest.raises(RunSkipped, match=r"config\.yaml: an interpolation cannot be resolved"):
+        load_run(bad, warn)
 
 
 def test_bad_steps_csv_keeps_the_run_without_trajectories(tmp_path: Path) -> None:

@@ -18,12 +18,11 @@ from typing import Any
 
 import pandas as pd
 import yaml
-from omegaconf import OmegaConf
-from omegaconf.errors import OmegaConfBaseException
 
 from sim2real.envs.gym_task import run_labels
 from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS
-from sim2real.experiment.runformat.layout import CONFIG_YAML, EPISODES_CSV, HYDRA_DIR, OVERRIDES_YAML, STEPS_CSV
+from sim2real.experiment.runformat.layout import EPISODES_CSV, HYDRA_DIR, OVERRIDES_YAML, STEPS_CSV
+from sim2real.experiment.runformat.runconfig import RunConfigError, read_run_config
 from sim2real.experiment.runformat.tables import TableError, read_table
 
 #: Columns that must hold numbers in every kept row (rows where they do not are dropped with a warning);
@@ -99,17 +98,6 @@ def _read_yaml(path: Path) -> Any:
         raise RunSkipped(f"{path}: not readable YAML ({str(err).splitlines()[0]})") from err
 
 
-def _resolved(config: dict[str, Any], path: Path, warn: list[str]) -> dict[str, Any]:
-    """``config`` with its interpolations resolved (Hydra writes a multirun's ``key=${seed}`` overrides as they
-    were given); left as it is, with a warning, when one cannot be resolved."""
-    try:
-        resolved = OmegaConf.to_container(OmegaConf.create(config), resolve=True)
-    except OmegaConfBaseException as err:
-        warn.append(f"{path}: interpolations left unresolved ({str(err).splitlines()[0]})")
-        return config
-    return {str(k): v for k, v in resolved.items()} if isinstance(resolved, dict) else config
-
-
 def _identity(config: dict[str, Any], episodes: pd.DataFrame, key: str) -> str:
     """``cfg.<key>.name``, else the CSV column of the same name."""
     section = config.get(key)
@@ -129,10 +117,10 @@ def load_run(path: Path, warn: list[str]) -> Run:
     Raises:
         RunSkipped: the directory is not a usable run (the message names the file).
     """
-    config = _read_yaml(path / CONFIG_YAML)
-    if not isinstance(config, dict):
-        raise RunSkipped(f"{path / CONFIG_YAML}: not a mapping")
-    config = _resolved(config, path / CONFIG_YAML, warn)
+    try:
+        config = read_run_config(path)  # resolved: a multirun's key=${seed} overrides are saved as given
+    except RunConfigError as err:
+        raise RunSkipped(str(err)) from err
     overrides_file = path / OVERRIDES_YAML
     overrides = _read_yaml(overrides_file) if overrides_file.exists() else []
     episodes_file = path / EPISODES_CSV

@@ -23,7 +23,6 @@ from pathlib import Path
 from typing import NoReturn
 
 import hydra
-import yaml
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict
@@ -34,6 +33,7 @@ from sim2real.apps.launch import CONFIG_ERROR_EXIT, ROBOT_UNAVAILABLE_EXIT, laun
 from sim2real.experiment.config.schema import TrainConfig, register_configs
 from sim2real.experiment.factory import RunSetupError
 from sim2real.experiment.runformat.layout import RunDir
+from sim2real.experiment.runformat.runconfig import RunConfigError, read_run_config
 from sim2real.experiment.runner.rundir import RunDirInUse, discard_unrecorded, hold_run_dir
 from sim2real.robots.base import RobotUnavailable
 
@@ -114,12 +114,11 @@ def _load_saved_config(config_file: Path, extra: list[str]) -> DictConfig:
     """The run's own config (the schema supplies keys an older run's config lacks), with ``extra`` overrides."""
     run_dir = config_file.parent.parent
     try:
-        loaded = OmegaConf.load(config_file)
-        if not isinstance(loaded, DictConfig):
-            raise ValueError(f"it holds a {type(loaded).__name__}, not a mapping of config sections")
-        saved = OmegaConf.merge(OmegaConf.structured(TrainConfig), loaded)
+        saved = OmegaConf.merge(OmegaConf.structured(TrainConfig), read_run_config(run_dir))
         return OmegaConf.merge(saved, OmegaConf.from_dotlist(extra))  # type: ignore[return-value]
-    except (OmegaConfBaseException, yaml.YAMLError, UnicodeDecodeError, ValueError, TypeError) as err:
+    except RunConfigError as err:
+        _fail(f"resume={run_dir}: {err}")
+    except (OmegaConfBaseException, ValueError, TypeError) as err:
         _fail(f"resume={run_dir}: {config_file} is not a readable sim2real config: {str(err).splitlines()[0]}")
 
 

@@ -29,8 +29,8 @@ _PACKAGES = {"gap": "backend.gap"}
 
 
 def preset(group: str, name: str) -> dict[str, Any]:
-    """The option ``conf/<group>/<name>.yaml`` as Hydra composes it, as plain values: its own keys over what its
-    defaults list brings (another option of the group, or its schema dataclass's defaults)."""
+    """The option ``conf/<group>/<name>.yaml`` as Hydra composes it for ``sim2real-train``, as plain values (every
+    key): its own keys over what it inherits (another option of the group, its schema dataclass's defaults)."""
     if not files("sim2real.conf").joinpath(group, f"{name}.yaml").is_file():
         folder = files("sim2real.conf").joinpath(group)
         available = sorted(p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name.endswith(".yaml"))
@@ -52,7 +52,32 @@ def _composed_option(group: str, name: str) -> dict[str, Any]:
         with initialize_config_module(version_base="1.3", config_module="sim2real.conf"):
             composed = compose(config_name=f"{group}/{name}")
     node = OmegaConf.select(composed, _PACKAGES.get(group, group))
-    return OmegaConf.to_container(node, resolve=False, enum_to_str=True)  # type: ignore[return-value]
+    values: dict[str, Any] = OmegaConf.to_container(node, resolve=False, enum_to_str=True)  # type: ignore[assignment]
+    if (schema := _primary_schema(group)) is None:
+        return values
+    # as the primary config types it: its schema's defaults under the option's keys (a ``???`` kept as given)
+    defaults = OmegaConf.to_container(OmegaConf.structured(schema), resolve=False, enum_to_str=True)
+    return _overlay(defaults, values)  # type: ignore[arg-type]
+
+
+def _overlay(base: dict[str, Any], top: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``top``'s values over it, mapping by mapping."""
+    merged = dict(base)
+    for key, value in top.items():
+        below = merged.get(key)
+        merged[key] = _overlay(below, value) if isinstance(below, dict) and isinstance(value, dict) else value
+    return merged
+
+
+def _primary_schema(group: str) -> type | None:
+    """The dataclass the primary config gives ``group`` (``case``: ``Case``), for the groups whose options name no
+    schema of their own (arena, case, task, gap); None for the others."""
+    from sim2real.experiment.config.schema import TrainConfig
+    from sim2real.robots.sim import SimParams
+
+    hints = {**typing.get_type_hints(TrainConfig), "gap": typing.get_type_hints(SimParams)["gap"]}
+    hint = hints.get(group)
+    return hint if isinstance(hint, type) and dataclasses.is_dataclass(hint) else None
 
 
 def build_params(cls: type[T], values: Mapping[str, Any] | Any, key: str) -> T:

@@ -12,10 +12,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from sim2real.experiment.runformat.checkpoint import load_checkpoint
 from sim2real.experiment.runformat.layout import RunDir
+from sim2real.experiment.runformat.runconfig import RunConfigError, read_run_config
 
 #: how deep a folder of runs is searched for the source of a job
 _SEARCH_DEPTH = 4
@@ -46,15 +45,12 @@ class SourceRun:
 
 
 def run_config(run_dir: Path) -> dict[str, Any] | None:
-    """The resolved config of a run dir, or None when ``run_dir`` holds no readable ``.hydra/config.yaml``."""
-    path = RunDir(run_dir).config_yaml
-    if not path.is_file():
-        return None
+    """The resolved config of a run dir (:func:`~sim2real.experiment.runformat.runconfig.read_run_config`), or
+    None when ``run_dir`` holds no readable ``.hydra/config.yaml``."""
     try:
-        config = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError):
+        return read_run_config(run_dir)
+    except RunConfigError:
         return None
-    return config if isinstance(config, dict) else None
 
 
 def _matches(config: dict[str, Any], algo: str, case: str, seed: int) -> bool:
