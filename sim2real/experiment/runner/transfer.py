@@ -53,6 +53,16 @@ def run_config(run_dir: Path) -> dict[str, Any] | None:
         return None
 
 
+def config_problem(run_dir: Path) -> str:
+    """Why :func:`run_config` finds no config in ``run_dir``, in words: no such dir, no config file, a config that
+    cannot be read, is not YAML, not a mapping or cannot be resolved ("" when it is readable)."""
+    try:
+        read_run_config(run_dir)
+    except RunConfigError as err:
+        return str(err)
+    return ""
+
+
 def _matches(config: dict[str, Any], algo: str, case: str, seed: int) -> bool:
     sections = [config.get(key) for key in ("algo", "case")]
     names = [s.get("name") if isinstance(s, dict) else None for s in sections]
@@ -96,7 +106,7 @@ def load_source_run(run_dir: Path) -> SourceRun:
     """
     config = run_config(run_dir)
     if config is None:
-        raise TransferError(f"transfer.source = {str(run_dir)!r}: {run_dir / '.hydra' / 'config.yaml'} is missing")
+        raise TransferError(f"transfer.source = {str(run_dir)!r}: {config_problem(run_dir)}")
     try:
         checkpoint = load_checkpoint(run_dir)
     except (OSError, RuntimeError, EOFError, ValueError) as err:
