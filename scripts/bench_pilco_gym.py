@@ -57,7 +57,7 @@ def run_task(task: str, seed: int, episodes: int, params: dict[str, Any]) -> dic
     from sim2real.agents.pilco.agent import make_agent
     from sim2real.agents.pilco.params import PilcoParams
     from sim2real.agents.random_agent import RandomAgent
-    from sim2real.envs.gym_task import TaskParams, load_model_task, make_task_env
+    from sim2real.envs.gym_task import TaskParams, load_task_model, make_task_env
     from sim2real.experiment.config.presets import preset
     from sim2real.experiment.runner.episode import run_episode
     from sim2real.experiment.runner.seeding import seed_everything
@@ -67,7 +67,7 @@ def run_task(task: str, seed: int, episodes: int, params: dict[str, Any]) -> dic
     spec, config = TASKS[task], TaskParams(**preset("task", task))  # the env sim2real-train task=<task> builds
     env, test_env = make_task_env(config), make_task_env(config)
     seed_everything(seed)
-    agent = make_agent(PilcoParams(**params), env, seed, task=load_model_task(config))
+    agent = make_agent(PilcoParams(**params), env, seed, task=load_task_model(config))
     space = test_env.action_space
     if not isinstance(space, gym.spaces.Discrete | gym.spaces.Box):
         raise TypeError(f"{task}: a random policy needs a Discrete or Box action space, not {space}")

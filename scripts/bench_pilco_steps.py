@@ -39,8 +39,8 @@ def build_agent(args: argparse.Namespace):
     """A Deep PILCO agent on a synthetic task of the given sizes, with 3 episodes of random data."""
     from sim2real.agents.pilco.agent import PilcoAgent
     from sim2real.agents.pilco.params import PilcoParams
-    from sim2real.agents.pilco.task import PilcoTask
-    from sim2real.envs.model_task import ModelTask
+    from sim2real.agents.pilco.spec import PilcoSpec
+    from sim2real.envs.task_model import TaskModel
 
     dims = args.state_dims
     obs_space = gym.spaces.Box(-np.inf, np.inf, (dims,), np.float32)
@@ -52,7 +52,7 @@ def build_agent(args: argparse.Namespace):
     def reward(state, action, next_state, class_probs):
         return torch.exp(-0.5 * (next_state**2).sum(-1))
 
-    task = PilcoTask(obs_space, act_space, ModelTask(reward=reward, episode_length=args.horizon + 1, name="synthetic"))
+    task = PilcoSpec(obs_space, act_space, TaskModel(reward=reward, episode_length=args.horizon + 1, name="synthetic"))
     params = PilcoParams(
         hidden=args.hidden,
         dropout=args.dropout,

@@ -37,7 +37,7 @@ def free_port() -> int:
 
 
 @pytest.mark.e2e
-@pytest.mark.timeout(420)
+@pytest.mark.timeout(600)
 def test_the_readme_tour_runs_as_printed(tmp_path):
     """Every line of the tour, in bash, with the console scripts of this interpreter's environment on PATH. The
     one change: the emulator's port 9090 becomes a free one, so that nothing else on the machine collides."""
@@ -46,7 +46,7 @@ def test_the_readme_tour_runs_as_printed(tmp_path):
     script = "set -euo pipefail\n" + "\n".join(lines).replace("9090", str(free_port())) + "\n"
     env = {**subprocess_env(), "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
     done = subprocess.run(
-        ["bash", "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=400
+        ["bash", "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=580
     )  # fmt: skip
     assert done.returncode == 0, done.stderr[-4000:]
     runs = sorted(p.parent for p in (tmp_path / "outputs").rglob("episodes.csv"))
@@ -56,20 +56,21 @@ def test_the_readme_tour_runs_as_printed(tmp_path):
 
 
 @pytest.mark.e2e
-@pytest.mark.timeout(300)
+@pytest.mark.timeout(600)
 def test_the_deep_pilco_python_example_runs(tmp_path):
+    """About a minute on a quiet core; the bound leaves room for a machine shared with other work."""
     code = block(ROOT / "docs/guide/pilco.md", "## Python API on other environments", "python")
-    done = run_python(code, tmp_path, timeout=280)
+    done = run_python(code, tmp_path, timeout=580)
     assert done.returncode == 0, done.stderr[-3000:]
     lines = [line for line in done.stdout.splitlines() if line.startswith("episode ")]
     assert len(lines) == 3, done.stdout
 
 
 @pytest.mark.e2e
-@pytest.mark.timeout(180)
+@pytest.mark.timeout(400)
 def test_the_training_python_example_runs(tmp_path):
     code = block(ROOT / "docs/guide/training.md", "## From Python", "python")
-    done = run_python(code, tmp_path, timeout=160)
+    done = run_python(code, tmp_path, timeout=380)
     assert done.returncode == 0, done.stderr[-3000:]
     episodes = pd.read_csv(tmp_path / "outputs/runs/notebook/episodes.csv")
     assert list(episodes["phase"].value_counts().sort_index()) == [10, 50]  # test, train

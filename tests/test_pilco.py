@@ -13,10 +13,10 @@ from sim2real.agents.pilco.agent import PilcoAgent, make_agent
 from sim2real.agents.pilco.model import DropoutDynamics, TransitionBatch, fit_model
 from sim2real.agents.pilco.params import PilcoParams
 from sim2real.agents.pilco.rollout import cholesky_factor, draw_common_noise, expected_return, jitter_ladder
-from sim2real.agents.pilco.task import PilcoTask
+from sim2real.agents.pilco.spec import PilcoSpec
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.envs.model_task import ModelTask
 from sim2real.envs.oracle import solve_case
+from sim2real.envs.task_model import TaskModel
 from sim2real.experiment.config.presets import build_params, preset
 from sim2real.experiment.factory import build_arena_env
 
@@ -287,7 +287,7 @@ class LineWorld(gym.Env):
         return np.array([self.x, float(self.x > 0.6)], dtype=np.float32)
 
 
-def line_task(env: LineWorld) -> PilcoTask:
+def line_task(env: LineWorld) -> PilcoSpec:
     """Discrete moves: the reward is the zone's class probability. Box actions: a saturating reward on x.
 
     A deterministic box policy needs a reward whose gradient reaches the start (PILCO's saturating cost); with
@@ -301,8 +301,8 @@ def line_task(env: LineWorld) -> PilcoTask:
         return torch.exp(-0.5 * ((next_state[..., 0] - 0.85) / 0.3) ** 2)
 
     reward = saturating_reward if env.box else zone_reward
-    return PilcoTask(
-        env.observation_space, env.action_space, ModelTask(reward=reward, episode_length=8, categorical={1: 2})
+    return PilcoSpec(
+        env.observation_space, env.action_space, TaskModel(reward=reward, episode_length=8, categorical={1: 2})
     )
 
 
@@ -317,7 +317,7 @@ def test_generic_api_learns_a_synthetic_env(box_action, seed):
 
 
 def test_make_agent_rejects_an_env_whose_reward_it_does_not_know():
-    with pytest.raises(TypeError, match="task=<a ModelTask>"):
+    with pytest.raises(TypeError, match="task=<a TaskModel>"):
         make_agent(PilcoParams(), LineWorld(), seed=0)
 
 

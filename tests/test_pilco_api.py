@@ -25,7 +25,7 @@ from sim2real.agents.pilco.rollout import (
 )
 from sim2real.agents.pilco.search import CmaesSettings, cmaes_search
 from sim2real.envs.classic_control import cartpole, pendulum
-from sim2real.envs.model_task import ModelTask, arena_model_task
+from sim2real.envs.task_model import TaskModel, arena_task_model
 from sim2real.experiment.factory import build_arena_env
 
 FAST = {"model_iterations": 30, "policy_iterations": 5, "particles": 8, "hidden": [16, 16], "compile": "false"}
@@ -140,11 +140,11 @@ class Drift(gym.Env):
         return np.array([self.x], np.float32), -abs(self.x), False, self.t >= 5, {}
 
 
-def drift_task(start="observed", episode_length: int = 5) -> ModelTask:
+def drift_task(start="observed", episode_length: int = 5) -> TaskModel:
     def reward(state, action, next_state, class_probs):
         return -next_state[..., 0].abs()
 
-    return ModelTask(reward=reward, episode_length=episode_length, start=start, name="drift")
+    return TaskModel(reward=reward, episode_length=episode_length, start=start, name="drift")
 
 
 def _play(env: gym.Env, agent: PilcoAgent, seed: int) -> None:
@@ -262,16 +262,16 @@ def test_load_state_dict_copies_and_constructors_leave_torch_alone():
     assert torch.equal(scores[0], scores[1])
 
 
-def test_model_task_rejects_bad_fields():
+def test_task_model_rejects_bad_fields():
     with pytest.raises(ValueError, match="episode_length"):
-        ModelTask(reward=lambda *a: 0, episode_length=0)
+        TaskModel(reward=lambda *a: 0, episode_length=0)
     with pytest.raises(ValueError, match="start"):
-        ModelTask(reward=lambda *a: 0, episode_length=5, start="uniform")
+        TaskModel(reward=lambda *a: 0, episode_length=5, start="uniform")
     with pytest.raises(TypeError, match="reward"):
-        ModelTask(reward=None, episode_length=5)
+        TaskModel(reward=None, episode_length=5)
 
 
-def test_pendulum_model_task_reproduces_the_env_reward_and_starts():
+def test_pendulum_task_model_reproduces_the_env_reward_and_starts():
     env = gym.make("Pendulum-v1")
     task = pendulum()
     obs, _ = env.reset(seed=0)
@@ -287,7 +287,7 @@ def test_pendulum_model_task_reproduces_the_env_reward_and_starts():
     assert starts[:, 2].abs().max() <= 1.0 and starts[:, 1].min() < -0.9 and starts[:, 0].min() < -0.9
 
 
-def test_cartpole_model_task_ends_where_the_env_ends():
+def test_cartpole_task_model_ends_where_the_env_ends():
     env = gym.make("CartPole-v1")
     task = cartpole()
     obs, _ = env.reset(seed=0)
@@ -354,7 +354,7 @@ def test_feasible_states_keep_a_move_that_would_leave_them_in_place():
 def test_arena_free_cell_lookup_follows_the_map():
     env = build_arena_env(case="1v2", backend="sim")
     grid = env.unwrapped.world.grid
-    feasible = arena_model_task(env).feasible
+    feasible = arena_task_model(env).feasible
     assert feasible is not None
     cells = [(r, c) for r in range(grid.shape[0]) for c in range(grid.shape[1])]
     centres = torch.tensor([grid.centre(cell) for cell in cells], dtype=torch.float32)

@@ -20,7 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 if TYPE_CHECKING:  # torch: only where a model is built
-    from sim2real.envs.model_task import ModelTask
+    from sim2real.envs.task_model import TaskModel
 
 #: an action as an agent gives it: a Discrete space's index, or a Box space's array (the space's shape)
 Action: TypeAlias = int | np.ndarray
@@ -110,7 +110,7 @@ class AgentFactory(Protocol):
         TypeError: a model-based agent got no model of a task it cannot model itself.
     """
 
-    def __call__(self, params: Any, env: gym.Env, seed: int, *, task: ModelTask | None = None) -> Agent: ...
+    def __call__(self, params: Any, env: gym.Env, seed: int, *, task: TaskModel | None = None) -> Agent: ...
 
 
 @dataclass(frozen=True)

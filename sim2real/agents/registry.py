@@ -4,7 +4,7 @@
 :class:`~sim2real.agents.base.AlgorithmParams`; importing it must not import torch or tianshou, so config errors
 are reported fast). ``factory`` names its :class:`~sim2real.agents.base.AgentFactory`,
 ``make_agent(params, env, seed, *, task=None) -> Agent``, imported only when that algorithm runs; ``task`` is the
-task's differentiable model (:class:`sim2real.envs.model_task.ModelTask`) on a Gymnasium task, None on the arena.
+task's differentiable model (:class:`sim2real.envs.task_model.TaskModel`) on a Gymnasium task, None on the arena.
 """
 
 from __future__ import annotations

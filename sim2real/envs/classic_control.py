@@ -1,6 +1,6 @@
 """Model tasks of Gymnasium's classic-control envs: what a model-based learner needs besides the spaces.
 
-Each function takes no arguments and returns the :class:`~sim2real.envs.model_task.ModelTask` of one registered
+Each function takes no arguments and returns the :class:`~sim2real.envs.task_model.TaskModel` of one registered
 env (a task config names it as ``model: "sim2real.envs.classic_control:pendulum"``). The rewards, terminations
 and start distributions are those of Gymnasium 1.x (``gymnasium/envs/classic_control/``), written in torch.
 """
@@ -11,7 +11,7 @@ import math
 
 import torch
 
-from sim2real.envs.model_task import ModelTask
+from sim2real.envs.task_model import TaskModel
 
 #: Pendulum-v1: torque limit (N m) and time limit (steps of 0.05 s)
 PENDULUM_MAX_TORQUE = 2.0
@@ -25,7 +25,7 @@ CARTPOLE_EDGE_X = 0.05
 CARTPOLE_EDGE_THETA = 0.005
 
 
-def pendulum() -> ModelTask:
+def pendulum() -> TaskModel:
     """Pendulum-v1 (swing-up): the env's own reward, r = -(theta^2 + 0.1 theta_dot^2 + 0.001 u^2).
 
     Observation (cos theta, sin theta, theta_dot) with theta in radians (0 = upright) and theta_dot in rad/s; action
@@ -45,10 +45,10 @@ def pendulum() -> ModelTask:
         theta_dot = torch.rand(n, generator=generator) * 2.0 - 1.0
         return torch.stack([torch.cos(theta), torch.sin(theta), theta_dot], dim=-1)
 
-    return ModelTask(reward=reward, episode_length=PENDULUM_STEPS, start=sample_start, name="Pendulum-v1")
+    return TaskModel(reward=reward, episode_length=PENDULUM_STEPS, start=sample_start, name="Pendulum-v1")
 
 
-def cartpole() -> ModelTask:
+def cartpole() -> TaskModel:
     """CartPole-v1 (balancing): the env pays 1 per step until the episode ends.
 
     Observation (x, x_dot, theta, theta_dot): cart position (m) and velocity (m/s), pole angle (rad, 0 = upright) and
@@ -76,6 +76,6 @@ def cartpole() -> ModelTask:
     def sample_start(n: int, generator: torch.Generator) -> torch.Tensor:
         return (torch.rand((n, 4), generator=generator) * 2.0 - 1.0) * 0.05
 
-    return ModelTask(
+    return TaskModel(
         reward=reward, episode_length=CARTPOLE_STEPS, termination=termination, start=sample_start, name="CartPole-v1"
     )

@@ -45,7 +45,7 @@ class TaskParams:
         optimal_return: the best possible episodic return where it is known (CartPole: the episode length), for
             the ``optimal_reward`` column and the plots' reference line; null = unknown (the column stays empty).
         model: ``"module:function"`` returning the task's differentiable reward and termination
-            (a :class:`sim2real.envs.model_task.ModelTask`) for model-based agents (Deep PILCO); null = none.
+            (a :class:`sim2real.envs.task_model.TaskModel`) for model-based agents (Deep PILCO); null = none.
         discrete_actions: for a Box action space, offer this many evenly spaced actions per dimension instead
             (a Discrete space, as DQN needs; ``action`` in steps.csv is then the index); null = the env's own space.
     """
@@ -142,7 +142,7 @@ def make_task_env(task: TaskParams) -> gym.Env:
     return DiscretisedActions(env, task.discrete_actions) if task.discrete_actions else env
 
 
-def load_model_task(task: TaskParams) -> Any:
+def load_task_model(task: TaskParams) -> Any:
     """Call the task's ``model`` function (``"module:function"``); None when the task has none."""
     if task.model is None:
         return None

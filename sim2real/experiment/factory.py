@@ -23,7 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 from sim2real.agents.base import Agent, AlgorithmParams, WarmStartSettings
 from sim2real.agents.registry import agent_factory, is_model_based
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.envs.gym_task import TaskParams, load_model_task, make_task_env, run_labels
+from sim2real.envs.gym_task import TaskParams, load_task_model, make_task_env, run_labels
 from sim2real.experiment.config.presets import build_params, preset
 from sim2real.experiment.config.validation import (
     BAD_VALUE,
@@ -177,8 +177,8 @@ def build_agent(params: AlgorithmParams, env: gym.Env, seed: int, task: TaskPara
     """The algorithm's agent for ``env``; a task's model (its differentiable reward) goes to model-based agents;
     an agent whose params ask for a warm start (``algo.init_from``) gets the earlier run's record."""
     try:
-        model_task = load_model_task(task) if is_model_based(params.name) else None
-        agent = agent_factory(params.name)(params, env, seed, task=model_task)
+        task_model = load_task_model(task) if is_model_based(params.name) else None
+        agent = agent_factory(params.name)(params, env, seed, task=task_model)
     except (TypeError, ValueError) as err:
         raise RunSetupError(f"algo={params.name} on task={task.name}: {err}") from err
     if isinstance(params, WarmStartSettings) and params.init_from:

@@ -39,8 +39,8 @@ from sim2real.agents.pilco.search import (
     default_popsize,
     intra_op_threads,
 )
-from sim2real.agents.pilco.task import PilcoTask, arena_task, is_arena_env, task_for_env
-from sim2real.envs.model_task import ModelTask
+from sim2real.agents.pilco.spec import PilcoSpec, arena_task, is_arena_env, task_for_env
+from sim2real.envs.task_model import TaskModel
 
 STATE_FORMAT = "sim2real.pilco/1"  #: tag of :meth:`PilcoAgent.state_dict`, found again by ``algo.init_from``
 
@@ -56,7 +56,7 @@ class PolicyShape(NamedTuple):
 
 
 class PilcoAgent:
-    """Deep PILCO on a :class:`PilcoTask`.
+    """Deep PILCO on a :class:`PilcoSpec`.
 
     The data set is a list of episodes, each a dict of numpy arrays ``obs`` (T, D), ``actions`` (T,) or (T, Da),
     ``next_obs`` (T, D), ``rewards`` (T,). After ``random_episodes`` episodes of random actions, every
@@ -64,11 +64,11 @@ class PilcoAgent:
     CMA-ES). Construction changes no process-wide torch state (threads, denormals): the runner sets those.
 
     State scaling: the continuous state is mapped by (s - centre) / scale to about [-1, 1] for the model's and the
-    policy's inputs, from ``ModelTask.state_scale`` when given, else the observation space's bounds where they are
+    policy's inputs, from ``TaskModel.state_scale`` when given, else the observation space's bounds where they are
     finite, else the data's mean and standard deviation at the first model fit (fixed from then on).
     """
 
-    def __init__(self, *, params: PilcoParams, task: PilcoTask, seed: int) -> None:
+    def __init__(self, *, params: PilcoParams, task: PilcoSpec, seed: int) -> None:
         self.params = params
         self.task = task
         self.horizon = params.horizon or task.episode_length
@@ -506,15 +506,15 @@ class PilcoAgent:
         }
 
 
-def make_agent(params: PilcoParams, env: gym.Env, seed: int, *, task: ModelTask | None = None) -> PilcoAgent:
-    """Deep PILCO for ``env``: its :class:`PilcoTask` from ``task`` (a ModelTask), or ArenaEnv's own when None."""
+def make_agent(params: PilcoParams, env: gym.Env, seed: int, *, task: TaskModel | None = None) -> PilcoAgent:
+    """Deep PILCO for ``env``: its :class:`PilcoSpec` from ``task`` (a TaskModel), or ArenaEnv's own when None."""
     if task is not None:
         pilco_task = task_for_env(env, task, params.observation_dims)
     elif is_arena_env(env):
         pilco_task = arena_task(env, params.observation_dims, params.novelty_optimism, params.novelty_optimism_start)
     else:
         raise TypeError(
-            f"Deep PILCO needs the task's differentiable reward for {env}: pass task=<a ModelTask> "
-            "(sim2real.envs.model_task), e.g. sim2real.envs.classic_control.pendulum()"
+            f"Deep PILCO needs the task's differentiable reward for {env}: pass task=<a TaskModel> "
+            "(sim2real.envs.task_model), e.g. sim2real.envs.classic_control.pendulum()"
         )
     return PilcoAgent(params=params, task=pilco_task, seed=seed)

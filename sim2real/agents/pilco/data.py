@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from sim2real.agents.pilco.task import PilcoTask
+from sim2real.agents.pilco.spec import PilcoSpec
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -42,7 +42,7 @@ class RecordedSteps:
 
 def seed_episodes(
     *,
-    task: PilcoTask,
+    task: PilcoSpec,
     state_format: str,
     agent_state: dict[str, Any] | None,
     steps: RecordedSteps | None,
@@ -64,7 +64,7 @@ def seed_episodes(
     return episodes_from_steps(steps, task), None
 
 
-def episodes_from_steps(steps: RecordedSteps, task: PilcoTask) -> list[dict[str, np.ndarray]]:
+def episodes_from_steps(steps: RecordedSteps, task: PilcoSpec) -> list[dict[str, np.ndarray]]:
     """Rebuild arena transitions from recorded train steps: obs = [est_x, est_y, -1 x slots, detected]."""
     if task.start_observation is None:
         raise ValueError("this task has no nominal start observation, so recorded steps cannot be rebuilt")

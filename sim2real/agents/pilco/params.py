@@ -114,7 +114,7 @@ class PilcoParams:
     class_input: ClassInput = ClassInput.next_state
     class_hidden: list[int] = field(default_factory=lambda: [64, 64])  #: observation net widths (next_state)
 
-    #: a predicted move that ends where the task says the system cannot be (``ModelTask.feasible``; the arena:
+    #: a predicted move that ends where the task says the system cannot be (``TaskModel.feasible``; the arena:
     #: off its map's free cells) leaves the state where it was, as the arena's backends do
     known_feasible: bool = True
 
@@ -155,7 +155,7 @@ class PilcoParams:
     horizon: int | None = None  #: planning horizon, steps; null = the task's episode length (the only source)
     discount: float = 1.0  #: per-step discount of the predicted reward, in (0, 1]
     #: where rollouts start: the observed resets, a Gaussian fitted to them, the task's own sampler (task);
-    #: null = the task's choice (ModelTask.start)
+    #: null = the task's choice (TaskModel.start)
     start_distribution: StartDistribution | None = None
     #: refit the particles to one Gaussian every step (PILCO's choice); false keeps per-particle Gaussians
     moment_matching: bool = True

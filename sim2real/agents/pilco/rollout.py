@@ -25,7 +25,7 @@ from torch.nn import functional as F
 from sim2real.agents.pilco.model import DropoutDynamics, FrozenDynamics
 from sim2real.agents.pilco.novelty import NoveltyPrior
 from sim2real.agents.pilco.policy import PolicyHead, fold_input, policy_forward
-from sim2real.envs.model_task import FeasibleFn, RewardFn, TerminationFn
+from sim2real.envs.task_model import FeasibleFn, RewardFn, TerminationFn
 
 
 @dataclass

@@ -1,4 +1,4 @@
-"""A task as Deep PILCO sees it: the env's spaces, the :class:`~sim2real.envs.model_task.ModelTask`, class priors."""
+"""A task as Deep PILCO sees it: the env's spaces, the :class:`~sim2real.envs.task_model.TaskModel`, class priors."""
 
 from __future__ import annotations
 
@@ -8,12 +8,12 @@ import gymnasium as gym
 import numpy as np
 
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.envs.model_task import ModelTask, StartSampler, arena_model_task
+from sim2real.envs.task_model import StartSampler, TaskModel, arena_task_model
 
 
 @dataclass
-class PilcoTask:
-    """The spaces and the model task of one environment, with the index bookkeeping Deep PILCO needs.
+class PilcoSpec:
+    """The spaces and the task model of one environment, with the index bookkeeping Deep PILCO needs.
 
     Attributes:
         observation_space: a 1-D Box.
@@ -29,7 +29,7 @@ class PilcoTask:
 
     observation_space: gym.spaces.Box
     action_space: gym.spaces.Discrete | gym.spaces.Box
-    model: ModelTask
+    model: TaskModel
     state_dims: list[int] | None = None
     class_prior: list[np.ndarray] | None = None
     optimistic_prior: list[np.ndarray] | None = None
@@ -112,17 +112,17 @@ class PilcoTask:
         if self.model.state_scale is not None:
             low, high = (np.asarray(v, dtype=np.float32) for v in self.model.state_scale)
             if low.shape != (len(self.continuous_dims),) or high.shape != low.shape or not np.all(high > low):
-                raise ValueError(f"ModelTask.state_scale {self.model.state_scale} must be (low, high) with Dc each")
+                raise ValueError(f"TaskModel.state_scale {self.model.state_scale} must be (low, high) with Dc each")
             return low, high
         space = self.observation_space
         low_b, high_b = space.low[self.continuous_dims], space.high[self.continuous_dims]
         return (low_b, high_b) if np.all(np.isfinite(low_b)) and np.all(np.isfinite(high_b)) else None
 
 
-def task_for_env(env: gym.Env, model: ModelTask, state_dims: list[int] | None = None) -> PilcoTask:
-    """Deep PILCO's view of ``env`` with the model task ``model`` (``state_dims``: algo.observation_dims)."""
+def task_for_env(env: gym.Env, model: TaskModel, state_dims: list[int] | None = None) -> PilcoSpec:
+    """Deep PILCO's view of ``env`` with the task model ``model`` (``state_dims``: algo.observation_dims)."""
     observation_space, action_space = _spaces(env)
-    return PilcoTask(observation_space, action_space, model, state_dims)
+    return PilcoSpec(observation_space, action_space, model, state_dims)
 
 
 def _spaces(env: gym.Env) -> tuple[gym.spaces.Box, gym.spaces.Discrete | gym.spaces.Box]:
@@ -138,8 +138,8 @@ def _spaces(env: gym.Env) -> tuple[gym.spaces.Box, gym.spaces.Discrete | gym.spa
 
 def arena_task(
     env: gym.Env, state_dims: list[int] | None = None, optimism: float = 0.0, start_optimism: float | None = None
-) -> PilcoTask:
-    """The task of :class:`sim2real.envs.arena_env.ArenaEnv` (:func:`~sim2real.envs.model_task.arena_model_task`).
+) -> PilcoSpec:
+    """The task of :class:`sim2real.envs.arena_env.ArenaEnv` (:func:`~sim2real.envs.task_model.arena_task_model`).
 
     ``optimism`` in [0, 1] moves the N_E prior away from the data from uniform towards N_E = target;
     ``start_optimism`` (default ``optimism``) is the same for the first learning episode.
@@ -148,7 +148,7 @@ def arena_task(
     if not isinstance(base, ArenaEnv):
         raise TypeError(f"arena_task needs an ArenaEnv, got {type(base).__name__}")
     observation_space, action_space = _spaces(base)
-    model = arena_model_task(base)
+    model = arena_task_model(base)
     count_dim = observation_space.shape[0] - 1
     dims = list(model.state_dims or []) if state_dims is None else list(state_dims)
     if count_dim not in dims:
@@ -165,7 +165,7 @@ def arena_task(
     start = np.full(observation_space.shape[0], -1.0, dtype=np.float32)
     start[:2] = base.world.case.start
     start[count_dim] = 0.0  # N_E at the reset is not in steps.csv; the paper's start zones see no enemy
-    return PilcoTask(
+    return PilcoSpec(
         observation_space,
         action_space,
         model,

@@ -1,6 +1,6 @@
 """What a model-based learner needs to know about a task besides its Gymnasium spaces: a differentiable reward.
 
-A :class:`ModelTask` describes one environment for learners that plan on a learned model (Deep PILCO, ``algo=pilco``);
+A :class:`TaskModel` describes one environment for learners that plan on a learned model (Deep PILCO, ``algo=pilco``);
 it does not depend on any learner. The observation vector is split into *state dims* (those the model learns), of
 which some are *categorical* (an integer class 0 .. C-1 stored as a float, e.g. a count of visible enemies) and the
 rest *continuous*. Every function below receives tensors in observation units:
@@ -43,7 +43,7 @@ StartChoice = Literal["observed", "gaussian"]
 
 
 @dataclass(frozen=True, kw_only=True)
-class ModelTask:
+class TaskModel:
     """A task as a model-based learner sees it (the env supplies the spaces).
 
     Attributes:
@@ -80,20 +80,20 @@ class ModelTask:
 
     def __post_init__(self) -> None:
         if not callable(self.reward):
-            raise TypeError(f"ModelTask {self.name}: reward must be callable, got {self.reward!r}")
+            raise TypeError(f"TaskModel {self.name}: reward must be callable, got {self.reward!r}")
         for key in ("termination", "feasible"):
             if getattr(self, key) is not None and not callable(getattr(self, key)):
-                raise TypeError(f"ModelTask {self.name}: {key} must be callable or None")
+                raise TypeError(f"TaskModel {self.name}: {key} must be callable or None")
         if not (isinstance(self.episode_length, int) and self.episode_length >= 1):
-            raise ValueError(f"ModelTask {self.name}: episode_length = {self.episode_length!r} must be an int >= 1")
+            raise ValueError(f"TaskModel {self.name}: episode_length = {self.episode_length!r} must be an int >= 1")
         if not (callable(self.start) or self.start in ("observed", "gaussian")):
-            raise ValueError(f"ModelTask {self.name}: start = {self.start!r} must be observed, gaussian or a sampler")
+            raise ValueError(f"TaskModel {self.name}: start = {self.start!r} must be observed, gaussian or a sampler")
         bad = {d: c for d, c in self.categorical.items() if not (int(c) >= 2)}
         if bad:
-            raise ValueError(f"ModelTask {self.name}: categorical dims need at least 2 classes, got {bad}")
+            raise ValueError(f"TaskModel {self.name}: categorical dims need at least 2 classes, got {bad}")
 
 
-def arena_model_task(env: Any) -> ModelTask:
+def arena_task_model(env: Any) -> TaskModel:
     """The arena's task (:class:`sim2real.envs.arena_env.ArenaEnv`): reward = P(N_E = target) of the next state.
 
     The learned state is the estimated x, y (continuous, metres) and N_E (categorical, 0 .. detection slots); the
@@ -110,7 +110,7 @@ def arena_model_task(env: Any) -> ModelTask:
     ) -> torch.Tensor:
         return class_probs[0][..., target]
 
-    return ModelTask(
+    return TaskModel(
         reward=reward,
         episode_length=int(base.episode_length),
         categorical={count_dim: int(base.slots) + 1},
