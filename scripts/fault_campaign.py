@@ -375,7 +375,7 @@ def check_disks() -> list[Result]:
                         folder)  # fmt: skip
             ok = stopped.returncode == 3 and "Traceback" not in stopped.stdout + stopped.stderr and not left_tmp
             ok = ok and again.returncode == 0 and same_rows(moved, reference)
-            detail = {"rc": stopped.returncode, "then": again.returncode, "kept_dir": moved.exists()}
+            detail: dict[str, object] = {"rc": stopped.returncode, "then": again.returncode, "kept_dir": moved.exists()}
             results.append(Result(f"disk full at {name}", "disk", ok, detail))
             print(json.dumps(vars(results[-1])), flush=True)
         with tmpfs("1m", read_only=True) as disk:
