@@ -6,12 +6,11 @@ without a gap leaves the simulator's own random sequence, and its rows, unchange
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from sim2real.core.types import Scan
 from sim2real.robots.gap import Field
+from sim2real.sensing.lidar import perturb_ranges
 
 
 def field_scan(scan: Scan, field: Field, rng: np.random.Generator) -> Scan:
@@ -25,26 +24,35 @@ def field_scan(scan: Scan, field: Field, rng: np.random.Generator) -> Scan:
     p = field.params
     if not (field.range_bias_m or p.range_noise or p.dropout or p.clutter_rate):
         return scan
-    ranges = scan.ranges.copy()
-    n = ranges.shape[0]
+    ranges = scan.ranges
+    n = int(ranges.shape[0])
     if p.clutter_rate:
         ranges = add_clutter(ranges, scan.range_min, p.clutter_rate, p.clutter_beams, rng)
-    if p.range_noise:
-        ranges = ranges * (1.0 + p.range_noise * rng.standard_normal(n))
-    if p.dropout:
-        ranges[rng.random(n) < p.dropout] = np.nan
-    ranges = ranges + field.range_bias_m
-    with np.errstate(invalid="ignore"):
-        ranges[~np.isfinite(ranges) | (ranges < scan.range_min) | (ranges > scan.range_max)] = np.nan
-    return dataclasses.replace(scan, ranges=ranges)
+    z = rng.standard_normal(n) if p.range_noise else None
+    u = rng.random(n) if p.dropout else None
+    ranges = perturb_ranges(
+        ranges,
+        z=z,
+        u=u,
+        noise=p.range_noise,
+        dropout=p.dropout,
+        bias=field.range_bias_m,
+        range_min=scan.range_min,
+        range_max=scan.range_max,
+    )
+    return Scan(ranges, scan.angle_min, scan.angle_increment, scan.range_min, scan.range_max, scan.stamp)
 
 
 def add_clutter(ranges: np.ndarray, range_min: float, rate: float, beams: int, rng: np.random.Generator) -> np.ndarray:
     """Poisson(``rate``) blobs, each ``beams`` consecutive beams returning from one random distance in front of
-    the nearest true surface among them (at least 0.3 m beyond ``range_min``). Ranges in metres, NaN = none."""
+    the nearest true surface among them (at least 0.3 m beyond ``range_min``). Ranges in metres, NaN = none.
+    Returns a new array, or ``ranges`` itself when no blob was drawn."""
+    blobs = int(rng.poisson(rate))
+    if not blobs:
+        return ranges
     out = ranges.copy()
     n = out.shape[0]
-    for _ in range(int(rng.poisson(rate))):
+    for _ in range(blobs):
         first = int(rng.integers(n))
         index = (first + np.arange(beams)) % n
         behind = np.nanmin(np.where(np.isfinite(out[index]), out[index], 12.0))
