@@ -127,7 +127,7 @@ def _perturb(ranges, z, u, settings, out):  # pragma: no cover - compiled; check
         out[i] = r
 
 
-def _detect(ranges, cos_a, sin_a, settings, rects, work, index_work, count):  # pragma: no cover
+def _detect(ranges, cos_a, sin_a, settings, rects, work, index_work, count):  # pragma: no cover  # noqa: C901 (one compiled kernel)
     """The detector (:mod:`sim2real.sensing.detection`) on one scan: group, fit circles, filter, merge.
 
     ranges (n,): the scan (NaN: no return); cos_a, sin_a (n,): of each beam's map-frame angle; settings: see
