@@ -19,7 +19,6 @@ from support import reference_sensing as reference
 from support.golden_runs import COMMON, CONFIGS, GOLDEN_DIR, read_rows
 
 import sim2real.envs.arena_env as arena_env_module
-import sim2real.robots.gap_effects as gap_effects_module
 import sim2real.robots.sim as sim_module
 from sim2real.core.types import Pose2D
 from sim2real.experiment.config.presets import preset
@@ -73,6 +72,8 @@ def test_the_kernels_equal_the_old_functions_bit_for_bit(backend):
         old_scan = reference.field_scan(old_scan, field, np.random.default_rng(i + 1))
         new_scan = gap_effects.field_scan(new_scan, field, np.random.default_rng(i + 1))
         assert np.array_equal(old_scan.ranges, new_scan.ranges, equal_nan=True)
+        fused, fused_hits = gap_effects.sense_field(field, pose, np.random.default_rng(i), np.random.default_rng(i + 1))
+        assert np.array_equal(old_scan.ranges, fused.ranges, equal_nan=True) and np.array_equal(old_hits, fused_hits)
         estimate = Pose2D(pose.x + rng.normal(0, 0.05), pose.y + rng.normal(0, 0.05), pose.yaw + rng.normal(0, 0.02))
         old_found = reference.detect_enemies(old_scan, estimate, arena, env.lidar, env.detection_params)
         new_found = detection.detect_enemies(old_scan, estimate, arena, env.lidar, env.detection_params)
@@ -94,6 +95,12 @@ def test_the_detector_equals_the_old_one_on_long_walls_and_other_beam_counts():
             assert np.array_equal(old.positions, new.positions) and np.array_equal(old.radii, new.radii)
 
 
+def _old_sense_field(field, robot, rng, gap_rng):
+    """What the simulator's step did before: the LiDAR's scan, then the field's effects on it."""
+    scan, hits = reference.simulate_scan(field.lidar, robot, field.scene, rng)
+    return reference.field_scan(scan, field, gap_rng), hits
+
+
 def _rows(env, seed: int, episodes: int) -> list[tuple]:
     """Every observation and info value of ``episodes`` episodes of seeded random moves."""
     rng = np.random.default_rng(seed)
@@ -113,10 +120,8 @@ def _rows(env, seed: int, episodes: int) -> list[tuple]:
 def test_the_env_gives_the_old_rows_on_sim_and_every_gap_preset(backend, case, monkeypatch):
     values = "sim" if backend == "sim" else twin(backend.removeprefix("twin-"), seed=2)
     new = _rows(build_arena_env(case=case, backend=values), seed=4, episodes=12)
-    monkeypatch.setattr(sim_module, "simulate_scan", reference.simulate_scan)
+    monkeypatch.setattr(sim_module, "sense_field", _old_sense_field)
     monkeypatch.setattr(sim_module, "visible_enemies", reference.visible_enemies)
-    monkeypatch.setattr(sim_module, "field_scan", reference.field_scan)
-    monkeypatch.setattr(gap_effects_module, "field_scan", reference.field_scan)
     monkeypatch.setattr(arena_env_module, "detect_enemies", reference.detect_enemies)
     old = _rows(build_arena_env(case=case, backend=values), seed=4, episodes=12)
     assert new == old

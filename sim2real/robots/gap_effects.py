@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim2real.core.types import Scan
+from sim2real.core.types import Pose2D, Scan
 from sim2real.robots.gap import Field
-from sim2real.sensing.lidar import perturb_ranges
+from sim2real.sensing.lidar import ExtraNoise, perturb_ranges, simulate_scan
 
 
 def field_scan(scan: Scan, field: Field, rng: np.random.Generator) -> Scan:
@@ -21,33 +21,63 @@ def field_scan(scan: Scan, field: Field, rng: np.random.Generator) -> Scan:
         field: the drawn field.
         rng: the episode's gap generator.
     """
-    p = field.params
-    if not (field.range_bias_m or p.range_noise or p.dropout or p.clutter_rate):
+    if not _has_scan_effects(field):
         return scan
-    ranges = scan.ranges
-    n = int(ranges.shape[0])
-    if p.clutter_rate:
-        ranges = add_clutter(ranges, scan.range_min, p.clutter_rate, p.clutter_beams, rng)
-    z = rng.standard_normal(n) if p.range_noise else None
-    u = rng.random(n) if p.dropout else None
+    blobs = int(rng.poisson(field.params.clutter_rate)) if field.params.clutter_rate else 0
+    return _field_effects(scan, field, rng, blobs)
+
+
+def sense_field(
+    field: Field, robot: Pose2D, rng: np.random.Generator, gap_rng: np.random.Generator
+) -> tuple[Scan, np.ndarray]:
+    """What the robot's LiDAR reports on ``field`` from its true pose ``robot``: :func:`simulate_scan` then
+    :func:`field_scan`, with the same draws from each generator in the same order, in one kernel call unless a
+    clutter blob is drawn (whose draws depend on the ranges before the field's noise). Returns the scan and the box
+    each noise-free beam hit (-1: none)."""
+    if not _has_scan_effects(field):
+        return simulate_scan(field.lidar, robot, field.scene, rng)
+    p, beams = field.params, field.lidar.beams
+    blobs = int(gap_rng.poisson(p.clutter_rate)) if p.clutter_rate else 0
+    if blobs:
+        scan, hits = simulate_scan(field.lidar, robot, field.scene, rng)
+        return _field_effects(scan, field, gap_rng, blobs), hits
+    return simulate_scan(field.lidar, robot, field.scene, rng, then=_field_noise(field, gap_rng, beams))
+
+
+def _has_scan_effects(field: Field) -> bool:
+    p = field.params
+    return bool(field.range_bias_m or p.range_noise or p.dropout or p.clutter_rate)
+
+
+def _field_noise(field: Field, rng: np.random.Generator, beams: int) -> ExtraNoise:
+    """The field's per-scan noise, drawn in the old order (normal draws, then dropout draws)."""
+    p = field.params
+    z = rng.standard_normal(beams) if p.range_noise else None
+    u = rng.random(beams) if p.dropout else None
+    return ExtraNoise(z=z, u=u, noise=p.range_noise, dropout=p.dropout, bias=field.range_bias_m)
+
+
+def _field_effects(scan: Scan, field: Field, rng: np.random.Generator, blobs: int) -> Scan:
+    """``blobs`` clutter blobs, then the field's noise, dropout and bias on ``scan``."""
+    ranges = add_clutter(scan.ranges, scan.range_min, blobs, field.params.clutter_beams, rng)
+    noise = _field_noise(field, rng, int(ranges.shape[0]))
     ranges = perturb_ranges(
         ranges,
-        z=z,
-        u=u,
-        noise=p.range_noise,
-        dropout=p.dropout,
-        bias=field.range_bias_m,
+        z=noise.z,
+        u=noise.u,
+        noise=noise.noise,
+        dropout=noise.dropout,
+        bias=noise.bias,
         range_min=scan.range_min,
         range_max=scan.range_max,
     )
     return Scan(ranges, scan.angle_min, scan.angle_increment, scan.range_min, scan.range_max, scan.stamp)
 
 
-def add_clutter(ranges: np.ndarray, range_min: float, rate: float, beams: int, rng: np.random.Generator) -> np.ndarray:
-    """Poisson(``rate``) blobs, each ``beams`` consecutive beams returning from one random distance in front of
-    the nearest true surface among them (at least 0.3 m beyond ``range_min``). Ranges in metres, NaN = none.
-    Returns a new array, or ``ranges`` itself when no blob was drawn."""
-    blobs = int(rng.poisson(rate))
+def add_clutter(ranges: np.ndarray, range_min: float, blobs: int, beams: int, rng: np.random.Generator) -> np.ndarray:
+    """``blobs`` blobs (a Poisson draw of the field's clutter rate), each ``beams`` consecutive beams returning from
+    one random distance in front of the nearest true surface among them (at least 0.3 m beyond ``range_min``).
+    Ranges in metres, NaN = none. Returns a new array, or ``ranges`` itself when there are no blobs."""
     if not blobs:
         return ranges
     out = ranges.copy()

@@ -21,9 +21,9 @@ from sim2real.core.checks import non_negative, positive, within
 from sim2real.core.types import Pose2D
 from sim2real.robots.base import MoveOutcome, Outcome
 from sim2real.robots.gap import draw_field
-from sim2real.robots.gap_effects import fails_on_field, field_scan, move_seconds, step_drift
+from sim2real.robots.gap_effects import fails_on_field, move_seconds, sense_field, step_drift
 from sim2real.robots.gap_params import GapParams
-from sim2real.sensing.lidar import LidarSpec, simulate_scan
+from sim2real.sensing.lidar import LidarSpec
 from sim2real.sensing.visibility import visible_enemies
 from sim2real.world.arena import Arena
 from sim2real.world.grid import Grid
@@ -205,8 +205,7 @@ class SimBackend:
 
     def _sense(self, robot_s: float, message: str, outcome: Outcome) -> MoveOutcome:
         p = self.params
-        scan, hits = simulate_scan(self.field.lidar, self.true_pose, self.scene, self.rng)
-        scan = field_scan(scan, self.field, self.gap_rng)
+        scan, hits = sense_field(self.field, self.true_pose, self.rng, self.gap_rng)
         ex, ey = p.localisation_noise * self.rng.standard_normal(2)
         eyaw = p.localisation_yaw_noise * self.rng.standard_normal()
         bx, by, byaw = self._error()

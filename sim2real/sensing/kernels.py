@@ -28,8 +28,12 @@ from typing import Any
 import numpy as np
 
 #: entries of the scan kernel's ``settings``: laser x, y (m), max range (m), whether to perturb (0: the raw
-#: distances), then as the perturb kernel's
-SCAN_SETTINGS = ("x", "y", "range_max", "perturb", "noise", "dropout", "bias", "range_min")
+#: distances), the LiDAR's noise, dropout, bias (m) and range_min (m), whether the field's stage follows, and its
+#: noise, dropout and bias (m)
+SCAN_SETTINGS = (
+    "x", "y", "range_max", "perturb", "noise", "dropout", "bias", "range_min",
+    "field_stage", "field_noise", "field_dropout", "field_bias",
+)  # fmt: skip
 #: entries of the perturb kernel's ``settings``
 PERTURB_SETTINGS = ("noise", "dropout", "bias", "range_min", "range_max")
 #: entries of the detect kernel's ``settings`` (see :func:`detect_settings`)
@@ -48,9 +52,10 @@ _BELOW, _ABOVE = 1.0 - 1e-9, 1.0 + 1e-9
 _TINY, _HUGE = 1e-290, 1e290
 
 
-def _scan(ca, sa, table, settings, z, u, ranges, index):  # pragma: no cover - compiled; checked against the reference
+def _scan(ca, sa, table, settings, z, u, z_field, u_field, ranges, index):  # pragma: no cover - compiled; checked
     """Slab-method ray casting of beams (cos ``ca``, sin ``sa``, (n,)) against the boxes of ``table``
-    (:attr:`sim2real.world.geometry.Boxes.ray_table`), then the LiDAR's noise (see :func:`_perturb`).
+    (:attr:`sim2real.world.geometry.Boxes.ray_table`), then the LiDAR's noise (draws z, u) and, when asked, the
+    field's own per-scan noise after it (draws z_field, u_field), each as :func:`_perturb` does it.
 
     settings: :data:`SCAN_SETTINGS`. ranges (n,): to the nearest box surface (inf, or NaN once perturbed: none
     within range_max); index (n,): the box hit by the noise-free beam (-1: none). Boxes are tried in order and a
@@ -96,18 +101,22 @@ def _scan(ca, sa, table, settings, z, u, ranges, index):  # pragma: no cover - c
                 ranges[i] = t
                 index[i] = j
     if perturb:
-        noise, dropout, bias, range_min = settings[4], settings[5], settings[6], settings[7]
-        for i in range(n):
-            r = ranges[i]
-            if noise != 0:
-                r = r * (1.0 + noise * z[i])
-            if u[i] < dropout:
-                r = np.nan
-            if bias != 0:
-                r = r + bias
-            if not (r >= range_min and r <= max_range and r < np.inf):
-                r = np.nan
-            ranges[i] = r
+        range_min = settings[7]
+        for stage in range(2 if settings[8] != 0 else 1):
+            base = 4 if stage == 0 else 9
+            noise, dropout, bias = settings[base], settings[base + 1], settings[base + 2]
+            draws_z, draws_u = (z, u) if stage == 0 else (z_field, u_field)
+            for i in range(n):
+                r = ranges[i]
+                if noise != 0:
+                    r = r * (1.0 + noise * draws_z[i])
+                if draws_u[i] < dropout:
+                    r = np.nan
+                if bias != 0:
+                    r = r + bias
+                if not (r >= range_min and r <= max_range and r < np.inf):
+                    r = np.nan
+                ranges[i] = r
 
 
 def _perturb(ranges, z, u, settings, out):  # pragma: no cover - compiled; checked against the reference
@@ -127,7 +136,7 @@ def _perturb(ranges, z, u, settings, out):  # pragma: no cover - compiled; check
         out[i] = r
 
 
-def _detect(ranges, cos_a, sin_a, settings, rects, work, index_work, count):  # pragma: no cover
+def _detect(ranges, cos_a, sin_a, settings, rects, work, index_work, count):  # noqa: C901  # one loop nest: see module doc
     """The detector (:mod:`sim2real.sensing.detection`) on one scan: group, fit circles, filter, merge.
 
     ranges (n,): the scan (NaN: no return); cos_a, sin_a (n,): of each beam's map-frame angle; settings: see
@@ -337,7 +346,8 @@ class Kernels:
     """The compiled kernels (numpy generalized ufuncs). Call them with C-contiguous float64 arrays.
 
     Attributes:
-        scan: ``scan(cos (n,), sin (n,), table (7, k), settings (8,), z (n,), u (n,)) -> ranges (n,), index (n,)``.
+        scan: ``scan(cos (n,), sin (n,), table (7, k), settings (12,), z, u, z_field, u_field (n,)) -> ranges (n,),
+            index (n,)``.
         perturb: ``perturb(ranges (n,), z (n,), u (n,), settings (5,)) -> ranges (n,)``.
         detect: ``detect(ranges (n,), cos (n,), sin (n,), settings (18,), rects (p, 4), work (9, n) float64,
             index_work (5, n) int64) -> count ()``; the enemies' centres in ``work[7, :2 count]``, radii in
@@ -367,8 +377,8 @@ def compiled() -> Kernels:
             _compiled = Kernels(
                 scan=build(
                     "void(float64[:], float64[:], float64[:, :], float64[:], float64[:], float64[:], float64[:], "
-                    "int64[:])",
-                    "(n),(n),(r,k),(s),(n),(n)->(n),(n)",
+                    "float64[:], float64[:], int64[:])",
+                    "(n),(n),(r,k),(s),(n),(n),(n),(n)->(n),(n)",
                     _scan,
                 ),
                 perturb=build(

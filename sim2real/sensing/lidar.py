@@ -104,10 +104,12 @@ def cast_rays(
         (n,) distances in metres (inf: no hit within max_range) and (n,) index of the box hit (-1: none).
     """
     angles = np.asarray(angles, dtype=float)
-    settings = np.array([origin[0], origin[1], max_range, 0.0, 0.0, 0.0, 0.0, 0.0])
+    settings = np.array([origin[0], origin[1], max_range, *[0.0] * 9])
     zeros = _zeros(angles.shape[0])
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # rays parallel to a box side: inf slabs
-        distance, index = compiled().scan(np.cos(angles), np.sin(angles), boxes.ray_table, settings, zeros, zeros)
+        distance, index = compiled().scan(
+            np.cos(angles), np.sin(angles), boxes.ray_table, settings, zeros, zeros, zeros, zeros
+        )
     return distance, index
 
 
@@ -143,29 +145,49 @@ def perturb_ranges(
         return compiled().perturb(ranges, _zeros(n) if z is None else z, _zeros(n) if u is None else u, settings)
 
 
+@dataclass(frozen=True)
+class ExtraNoise:
+    """A second per-scan noise after the LiDAR's own (a reality gap's), in the same steps: ``ranges x (1 + noise x
+    z)``, NaN where ``u < dropout``, plus ``bias`` (m), then NaN outside the LiDAR's range. z, u: (beams,) draws, None
+    where that part is off (nothing was drawn)."""
+
+    z: np.ndarray | None
+    u: np.ndarray | None
+    noise: float
+    dropout: float
+    bias: float
+
+
 def simulate_scan(
     spec: LidarSpec,
     robot: Pose2D,
     scene: Boxes,
     rng: np.random.Generator | None,
     stamp: float = 0.0,
+    *,
+    then: ExtraNoise | None = None,
 ) -> tuple[Scan, np.ndarray]:
     """A scan from a robot at ``robot`` (true pose, map frame) in ``scene``.
 
-    Noise (``range_noise``, ``dropout``) is drawn from ``rng``; ``rng=None`` gives the noise-free scan.
+    Noise (``range_noise``, ``dropout``) is drawn from ``rng``; ``rng=None`` gives the noise-free scan. ``then``:
+    a further noise applied after it, in the same kernel call (:func:`sim2real.robots.gap_effects.sense_field`).
     Returns the scan and, per beam, the index of the box the noise-free beam hit (-1: none).
     """
     laser = spec.laser_pose(robot)
     angle_min, increment = _beam_layout(spec.fov_deg, spec.beams)
     angles = beam_angles(angle_min, increment, spec.beams) + laser.yaw
-    z = u = _zeros(spec.beams)
+    zeros = _zeros(spec.beams)
+    z = u = zeros
     noise = dropout = 0.0
     if rng is not None:  # the draws of the old code, in its order
         if spec.range_noise > 0:
             z, noise = rng.standard_normal(spec.beams), spec.range_noise
         if spec.dropout > 0:
             u, dropout = rng.random(spec.beams), spec.dropout
-    settings = np.array([laser.x, laser.y, spec.range_max, 1.0, noise, dropout, 0.0, spec.range_min])
+    extra = [0.0] * 4 if then is None else [1.0, then.noise, then.dropout, then.bias]
+    z_then = zeros if then is None or then.z is None else then.z
+    u_then = zeros if then is None or then.u is None else then.u
+    settings = np.array([laser.x, laser.y, spec.range_max, 1.0, noise, dropout, 0.0, spec.range_min, *extra])
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # rays parallel to a box side: inf slabs
-        ranges, index = compiled().scan(np.cos(angles), np.sin(angles), scene.ray_table, settings, z, u)
+        ranges, index = compiled().scan(np.cos(angles), np.sin(angles), scene.ray_table, settings, z, u, z_then, u_then)
     return Scan(ranges, angle_min, increment, spec.range_min, spec.range_max, stamp), index
