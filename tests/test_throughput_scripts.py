@@ -132,3 +132,15 @@ def test_a_study_reuses_its_workers_across_stages_and_times_each(tmp_path, monke
     rows = [json.loads(line) for line in study.write_timing().read_text().splitlines()]
     assert [row["stage"] for row in rows] == ["first", "second", "total"]
     assert "[second]" in capsys.readouterr().out
+
+
+def test_bench_study_passes_its_arguments_and_reports_each_study(tmp_path):
+    refused = _script("bench_study", "--study", "paper", "--root", str(tmp_path), "--", "--seeds", "0")
+    assert refused.returncode == 1
+    assert "--seeds must be at least 1" in refused.stderr
+    assert json.loads(refused.stdout.strip().splitlines()[-1])["exit_code"] == 2
+    planned = _script("bench_study", "--study", "paper", "--root", str(tmp_path), "--", "--dry-run", "--seeds", "1")
+    assert planned.returncode == 0, planned.stderr
+    summary = json.loads(planned.stdout.strip().splitlines()[-1])
+    assert summary["study"] == "paper" and summary["target_wall_min"] == 12.0 and summary["stages"] == []
+    assert planned.stdout.count("$ sim2real-train -m") == 4
