@@ -21,19 +21,13 @@ import os
 import statistics
 import sys
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # as sim2real-train does (see sim2real/apps/train.py)
 
-import numpy as np
-import torch
-from tianshou.utils.torch_utils import policy_within_training_step
-
-from sim2real.agents.dqn import DQNAgent, make_agent
-from sim2real.agents.dqn_params import DQNParams
-from sim2real.experiment.factory import build_arena_env
-from sim2real.experiment.runner.episode import run_episode
-from sim2real.experiment.runner.seeding import seed_everything
+if TYPE_CHECKING:
+    from sim2real.agents.dqn import DQNAgent
+# torch, tianshou and the agent are imported in main(), after the arguments are checked: a bad one fails at once
 
 TARGET_S = 0.015
 
@@ -50,11 +44,15 @@ class BareUpdate:
     """
 
     def __init__(self, agent: DQNAgent) -> None:
+        import torch
+
         self.net = copy.deepcopy(agent.policy.model)
         self.optim = torch.optim.Adam(self.net.parameters(), lr=agent.params.lr)
         self.gamma = agent.params.gamma
 
     def __call__(self, obs, act, rew, obs_next, not_done) -> None:
+        import torch
+
         with torch.no_grad():
             target = rew + self.gamma * not_done * self.net(obs_next)[0].max(dim=1).values
         q = self.net(obs)[0].gather(1, act[:, None]).squeeze(1)
@@ -66,6 +64,9 @@ class BareUpdate:
 
 def compare_updates(agent: DQNAgent, updates: int) -> dict[str, Any]:
     """CPU seconds (this thread) of tianshou's update and of :class:`BareUpdate`, interleaved."""
+    import torch
+    from tianshou.utils.torch_utils import policy_within_training_step
+
     bare = BareUpdate(agent)
     framework, plain = [], []
     for i in range(updates):
@@ -113,14 +114,24 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    torch.set_num_threads(args.threads)
-    torch.set_flush_denormal(True)  # as sim2real-train (torch_flush_denormal: true)
-    seed_everything(0)
+    from sim2real.experiment.factory import build_arena_env
+
     try:
         env = build_arena_env(case=args.case, backend="sim")
     except ValueError as err:
         print(f"bench_dqn.py: error: {err}", file=sys.stderr)
         return 2
+    import numpy as np
+    import torch
+
+    from sim2real.agents.dqn import make_agent
+    from sim2real.agents.dqn_params import DQNParams
+    from sim2real.experiment.runner.episode import run_episode
+    from sim2real.experiment.runner.seeding import seed_everything
+
+    torch.set_num_threads(args.threads)
+    torch.set_flush_denormal(True)  # as sim2real-train (torch_flush_denormal: true)
+    seed_everything(0)
     agent = make_agent(DQNParams(), env, seed=0)
     run_episode(env, agent, learn=True, seed=0)  # not timed: first-episode effects
     results = [run_episode(env, agent, learn=True) for _ in range(args.episodes)]

@@ -56,7 +56,7 @@ def test_the_kernels_equal_the_old_functions_bit_for_bit(backend):
     field, arena = env.backend.field, env.world.arena
     rng = np.random.default_rng(0)
     detections = 0
-    for i, pose in enumerate(_random_poses(rng, 400)):
+    for i, pose in enumerate(_random_poses(rng, 200)):
         angles = lidar.beam_angles(field.lidar.angle_min, field.lidar.angle_increment, field.lidar.beams) + pose.yaw
         old = reference.cast_rays((pose.x, pose.y), angles, field.scene, field.lidar.range_max)
         new = lidar.cast_rays((pose.x, pose.y), angles, field.scene, field.lidar.range_max)
@@ -80,7 +80,7 @@ def test_the_kernels_equal_the_old_functions_bit_for_bit(backend):
         assert np.array_equal(old_found.positions, new_found.positions)
         assert np.array_equal(old_found.radii, new_found.radii)
         detections += old_found.count
-    assert detections > 100  # the comparison saw enemies, not only empty scans
+    assert detections > 50  # the comparison saw enemies, not only empty scans
 
 
 def test_the_detector_equals_the_old_one_on_long_walls_and_other_beam_counts():

@@ -31,10 +31,15 @@ def _script(name: str, *args: str, timeout: float = 120) -> subprocess.Completed
     )  # fmt: skip
 
 
+def test_bench_sim_steps_0_exits_2_naming_the_option():
+    result = _script("bench_sim", "--steps", "0")
+    assert result.returncode == 2
+    assert "--steps must be at least 1, got 0" in result.stderr and "Traceback" not in result.stderr
+
+
 @pytest.mark.parametrize(
     ("args", "named"),
     [
-        (["--steps", "0"], "--steps must be at least 1, got 0"),
         (["--steps", "-5"], "--steps must be at least 1"),
         (["--warmup", "-1"], "--warmup must be at least 0"),
         (["--backend", "ros"], "--backend ros is not a simulated backend"),
@@ -42,11 +47,14 @@ def _script(name: str, *args: str, timeout: float = 120) -> subprocess.Completed
         (["--case", "9v9"], "no case preset '9v9'"),
     ],
 )
-def test_bench_sim_refuses_bad_input_naming_it(args, named):
-    result = _script("bench_sim", *args)
-    assert result.returncode == 2
-    assert named in result.stderr
-    assert "Traceback" not in result.stderr
+def test_bench_sim_refuses_bad_input_naming_it(args, named, capsys):
+    bench = _load("bench_sim")
+    try:
+        code = bench.main(args)
+    except SystemExit as stop:
+        code = stop.code
+    assert code == 2
+    assert named in capsys.readouterr().err
 
 
 def test_bench_sim_reports_cpu_steps_per_s_beside_wall_on_a_gapped_twin():
