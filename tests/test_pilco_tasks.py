@@ -12,8 +12,8 @@ from test_pilco_api import FAST, Drift, _play, drift_task
 from sim2real.agents.pilco.agent import make_agent
 from sim2real.agents.pilco.params import PilcoParams
 from sim2real.agents.pilco.signal import reward_signal
-from sim2real.agents.pilco.task import task_for_env
-from sim2real.envs.model_task import ModelTask
+from sim2real.agents.pilco.spec import task_for_env
+from sim2real.envs.task_model import TaskModel
 
 
 def test_start_visited_draws_that_fraction_of_the_particles_from_visited_states():
@@ -36,13 +36,13 @@ def test_start_visited_must_be_a_fraction():
         PilcoParams(start_visited=1.5)
 
 
-def mountain_car_like(bonus_edge: float) -> ModelTask:
+def mountain_car_like(bonus_edge: float) -> TaskModel:
     """Drift with a goal bonus at x >= 9 (smoothed) and an action cost: the reward MountainCar has."""
 
     def reward(state, action, next_state, class_probs):
         return 100.0 * torch.sigmoid((next_state[..., 0] - 9.0) / bonus_edge) - 0.1 * action[..., 0] ** 2
 
-    return ModelTask(reward=reward, episode_length=5, name="goal")
+    return TaskModel(reward=reward, episode_length=5, name="goal")
 
 
 def test_a_goal_no_episode_came_near_is_reported(caplog):
@@ -78,7 +78,7 @@ def test_reward_signal_reads_discrete_actions_as_one_hot_rows():
 
         action_space = gym.spaces.Discrete(3)
 
-    task = task_for_env(Pushes(), ModelTask(reward=reward, episode_length=5))
+    task = task_for_env(Pushes(), TaskModel(reward=reward, episode_length=5))
     obs = np.zeros((4, 1), np.float32)
     signal = reward_signal(task, obs, np.array([0, 1, 2, 1]), obs + 1, n_actions=3)
     assert seen["action"].shape == (4, 3) and seen["action"].sum(-1).eq(1).all()

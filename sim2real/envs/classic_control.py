@@ -1,6 +1,6 @@
 """Model tasks of classic-control envs: what a model-based learner needs besides the spaces.
 
-Each function takes no arguments and returns the :class:`~sim2real.envs.model_task.ModelTask` of one registered
+Each function takes no arguments and returns the :class:`~sim2real.envs.task_model.TaskModel` of one registered
 env (a task config names it as ``model: "sim2real.envs.classic_control:pendulum"``). The rewards, terminations
 and start distributions of Pendulum and CartPole are those of Gymnasium 1.x (``gymnasium/envs/classic_control/``),
 the cart-pole swing-up's those of :mod:`sim2real.envs.swingup`, written in torch.
@@ -13,7 +13,7 @@ import math
 import torch
 
 from sim2real.envs import swingup
-from sim2real.envs.model_task import ModelTask
+from sim2real.envs.task_model import TaskModel
 
 #: Pendulum-v1: torque limit (N m) and time limit (steps of 0.05 s)
 PENDULUM_MAX_TORQUE = 2.0
@@ -27,7 +27,7 @@ CARTPOLE_EDGE_X = 0.05
 CARTPOLE_EDGE_THETA = 0.005
 
 
-def pendulum() -> ModelTask:
+def pendulum() -> TaskModel:
     """Pendulum-v1 (swing-up): the env's own reward, r = -(theta^2 + 0.1 theta_dot^2 + 0.001 u^2).
 
     Observation (cos theta, sin theta, theta_dot) with theta in radians (0 = upright) and theta_dot in rad/s; action
@@ -47,10 +47,10 @@ def pendulum() -> ModelTask:
         theta_dot = torch.rand(n, generator=generator) * 2.0 - 1.0
         return torch.stack([torch.cos(theta), torch.sin(theta), theta_dot], dim=-1)
 
-    return ModelTask(reward=reward, episode_length=PENDULUM_STEPS, start=sample_start, name="Pendulum-v1")
+    return TaskModel(reward=reward, episode_length=PENDULUM_STEPS, start=sample_start, name="Pendulum-v1")
 
 
-def cartpole() -> ModelTask:
+def cartpole() -> TaskModel:
     """CartPole-v1 (balancing): the env pays 1 per step until the episode ends.
 
     Observation (x, x_dot, theta, theta_dot): cart position (m) and velocity (m/s), pole angle (rad, 0 = upright) and
@@ -78,7 +78,7 @@ def cartpole() -> ModelTask:
     def sample_start(n: int, generator: torch.Generator) -> torch.Tensor:
         return (torch.rand((n, 4), generator=generator) * 2.0 - 1.0) * 0.05
 
-    return ModelTask(
+    return TaskModel(
         reward=reward, episode_length=CARTPOLE_STEPS, termination=termination, start=sample_start, name="CartPole-v1"
     )
 
@@ -87,7 +87,7 @@ def cartpole() -> ModelTask:
 SWINGUP_SCALE = ((-2.0, -4.0, -1.0, -1.0, -12.0), (2.0, 4.0, 1.0, 1.0, 12.0))
 
 
-def cartpole_swingup() -> ModelTask:
+def cartpole_swingup() -> TaskModel:
     """Cart-pole swing-up (:mod:`sim2real.envs.swingup`): the env's saturating reward of the next state,
     r = exp(-d^2 / (2 * 0.25^2)) with d (m) the distance from the pole's tip to its upright position.
 
@@ -110,7 +110,7 @@ def cartpole_swingup() -> ModelTask:
         theta = math.pi + noise[:, 2]
         return torch.stack([x, x_dot, torch.cos(theta), torch.sin(theta), theta_dot], dim=-1)
 
-    return ModelTask(
+    return TaskModel(
         reward=reward,
         episode_length=swingup.EPISODE_STEPS,
         start=sample_start,

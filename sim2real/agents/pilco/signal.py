@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from sim2real.agents.pilco.task import PilcoTask
+from sim2real.agents.pilco.spec import PilcoSpec
 
 log = logging.getLogger("sim2real.agents.pilco")
 
@@ -55,7 +55,7 @@ class RewardSignal:
 
 
 def reward_signal(
-    task: PilcoTask, obs: np.ndarray, actions: np.ndarray, next_obs: np.ndarray, n_actions: int | None
+    task: PilcoSpec, obs: np.ndarray, actions: np.ndarray, next_obs: np.ndarray, n_actions: int | None
 ) -> RewardSignal:
     """The reward's spreads over recorded transitions ``obs`` (N, D), ``actions`` (N,) or (N, Da), ``next_obs``.
 

@@ -12,10 +12,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from sim2real.experiment.runformat.checkpoint import load_checkpoint
 from sim2real.experiment.runformat.layout import RunDir
+from sim2real.experiment.runformat.runconfig import RunConfigError, read_run_config
 
 #: how deep a folder of runs is searched for the source of a job
 _SEARCH_DEPTH = 4
@@ -46,36 +45,21 @@ class SourceRun:
 
 
 def run_config(run_dir: Path) -> dict[str, Any] | None:
-    """The resolved config of a run dir, or None when ``run_dir`` holds no readable ``.hydra/config.yaml``."""
-    path = RunDir(run_dir).config_yaml
-    if not path.is_file():
-        return None
+    """The resolved config of a run dir (:func:`~sim2real.experiment.runformat.runconfig.read_run_config`), or
+    None when ``run_dir`` holds no readable ``.hydra/config.yaml``."""
     try:
-        config = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError, UnicodeDecodeError):
+        return read_run_config(run_dir)
+    except RunConfigError:
         return None
-    return config if isinstance(config, dict) else None
 
 
 def config_problem(run_dir: Path) -> str:
     """Why :func:`run_config` finds no config in ``run_dir``, in words: no such dir, no config file, a config that
-    cannot be read, that is not YAML or not a mapping ("" when it is readable)."""
-    path = RunDir(run_dir).config_yaml
-    if not Path(run_dir).exists():
-        return f"{run_dir} does not exist"
-    if not Path(run_dir).is_dir():
-        return f"{run_dir} is a file, not a run dir"
-    if not path.is_file():
-        return f"{path} does not exist (not a sim2real-train run dir)"
+    cannot be read, is not YAML, not a mapping or cannot be resolved ("" when it is readable)."""
     try:
-        config = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as err:
-        return f"{path} cannot be read ({err.strerror})"
-    except (yaml.YAMLError, UnicodeDecodeError) as err:
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        return f"{path} is not a readable sim2real config (not YAML: {first})"
-    if not isinstance(config, dict):
-        return f"{path} is not a readable sim2real config (it holds a {type(config).__name__}, not a mapping)"
+        read_run_config(run_dir)
+    except RunConfigError as err:
+        return str(err)
     return ""
 
 
