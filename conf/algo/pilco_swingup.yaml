@@ -1,5 +1,7 @@
 # Deep PILCO for a swing-up from a narrow start (the cart-pole swing-up, PILCO's benchmark): a box action, a
-# saturating reward far from the start, the whole episode as the horizon. The rest are algo=pilco's values.
+# saturating reward far from the start. Inherited from algo=pilco and kept on purpose: the whole episode as the
+# horizon (40 steps, 4 s: the reward comes only at the end of a swing-up) and moment matching (one narrow start:
+# PILCO's Gaussian per step). The rest are algo=pilco's values.
 defaults:
   - pilco
   - _self_
@@ -15,6 +17,4 @@ policy_restarts: 1            # and search one fresh policy beside it
 policy_input_gain: 1.0        # the task's state_scale already maps the state to about [-1, 1]
 logit_bound: null
 particles: 30
-horizon: null                 # the whole episode (40 steps, 4 s): the reward comes only at the end of a swing-up
-moment_matching: true         # one narrow start: PILCO's Gaussian per step
 novelty_lengthscale: 0.0
