@@ -228,6 +228,7 @@ def build_run(cfg: DictConfig, run_dir: Path) -> BuiltRun:
         optimal_reward=_optimal_reward(env, sections.task),
         progress=sections.output.progress,
         log_every=sections.output.log_every,
+        checkpoint_every_s=sections.output.checkpoint_every_s,
     )
     return BuiltRun(spec, env, agent)
 

@@ -61,9 +61,16 @@ class OutputSection:
 
     progress: bool = True  #: a tqdm bar over episodes when stderr is a terminal, plain lines otherwise
     log_every: int = 10  #: without a bar, a plain progress line every N episodes (and the last); 0: none
+    #: simulated backends: at least this many seconds of wall clock between checkpoints (0: after every episode);
+    #: a robot's run checkpoints after every episode whatever this says, and every run after its first episode and
+    #: at the end of each phase. A stop cuts the files back to the last checkpoint; resume runs the episodes after
+    #: it again, to the same rows. Studies set 30: a DQL checkpoint (its whole replay buffer) costs about 14 ms of
+    #: CPU and 60 ms of wall clock per episode
+    checkpoint_every_s: float = 0.0
 
     def __post_init__(self) -> None:
         non_negative("output.log_every", self.log_every)
+        non_negative("output.checkpoint_every_s", self.checkpoint_every_s)
 
 
 class TransferMode(StrEnum):

@@ -2,14 +2,16 @@
 
 Files in the run dir: ``episodes.csv`` (one row per episode, flushed as it ends), ``steps.csv`` (one row per
 iteration), ``diagnostics.jsonl`` (what the agent's ``end_episode`` reported, one JSON object per training
-episode), ``checkpoint.pt`` (after every episode), ``setup.csv`` (one row per process that worked on the run: its
-set-up and compile time, :mod:`sim2real.experiment.runner.setup`). Before the first episode of each process the
-agent's :meth:`~sim2real.agents.base.Preparable.prepare` runs (compiling), so no episode's ``compute_s`` holds
-it. :func:`run_training` continues from the checkpoint when asked to resume; an interruption (Ctrl-C,
-:class:`~sim2real.robots.base.RobotUnavailable`) keeps every finished episode, drops the partial one and raises
-:class:`RunStopped`. So does a stop signal (SIGTERM, SIGHUP: :mod:`sim2real.core.stopping`) and a run dir that can
-no longer be written (a full disk): the temporary checkpoint is removed and the files are cut back to the last
-checkpoint, so the run resumes exactly once there is space (or, when no episode had been recorded, starts again).
+episode), ``checkpoint.pt`` (after every episode; on a simulator at most every ``output.checkpoint_every_s``
+seconds when that is set, and always after the first episode and at the end of each phase), ``setup.csv`` (one
+row per process that worked on the run: its set-up and compile time, :mod:`sim2real.experiment.runner.setup`).
+Before the first episode of each process the agent's :meth:`~sim2real.agents.base.Preparable.prepare` runs
+(compiling), so no episode's ``compute_s`` holds it. :func:`run_training` continues from the checkpoint when asked
+to resume; an interruption (Ctrl-C, :class:`~sim2real.robots.base.RobotUnavailable`) keeps every checkpointed
+episode (on a robot: every finished one), drops the rest and raises :class:`RunStopped`. So does a stop signal
+(SIGTERM, SIGHUP: :mod:`sim2real.core.stopping`) and a run dir that can no longer be written (a full disk): the
+temporary checkpoint is removed and the files are cut back to the last checkpoint, so the run resumes exactly once
+there is space (or, when no episode had been recorded, starts again).
 
 One process per run dir: :func:`run_training` claims the run dir
 (:func:`~sim2real.experiment.runner.rundir.claim_run_dir`) for its whole life, and a fresh start refuses a run dir
@@ -23,6 +25,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import logging
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,6 +34,7 @@ import gymnasium as gym
 
 from sim2real.agents.base import Agent, prepare_agent
 from sim2real.core.stopping import stop_reason
+from sim2real.envs.capabilities import MeasuredClock
 from sim2real.experiment.runformat.checkpoint import CheckpointError, RunPosition, load_checkpoint, save_checkpoint
 from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS, episode_row
 from sim2real.experiment.runformat.layout import APPENDED_LOGS, DIAGNOSTICS_JSONL, RunDir
@@ -67,6 +71,8 @@ class RunSpec:
         labels: the ``algo``, ``case``, ``backend`` and ``seed`` columns.
         optimal_reward: the oracle's optimum of the case, for the ``optimal_reward`` column.
         progress: show progress per episode; ``log_every``: plain-line interval without a terminal.
+        checkpoint_every_s: on a backend that does not measure time (a simulator), seconds of wall clock at least
+            between checkpoints (0: after every episode); see :func:`_checkpoint_due`.
     """
 
     run_dir: Path
@@ -77,6 +83,7 @@ class RunSpec:
     optimal_reward: float
     progress: bool = True
     log_every: int = 10
+    checkpoint_every_s: float = 0.0
 
 
 class RunStopped(RuntimeError):
@@ -259,6 +266,18 @@ def _stop(spec: RunSpec, files: RunFiles, start: RunPosition, reason: str, code:
     return RunStopped(message, code, reason=reason, episodes_kept=kept)
 
 
+def _measures_time(env: gym.Env) -> bool:
+    """Whether ``env`` runs on a robot (its backend measures time on a wall clock)."""
+    unwrapped = env.unwrapped
+    return isinstance(unwrapped, MeasuredClock) and unwrapped.measures_time
+
+
+def _checkpoint_due(*, every: float, saved: float | None, phase_ended: bool) -> bool:
+    """Whether to checkpoint after this episode: always when ``every`` is 0, after this process's first episode
+    (``saved`` None) and at the end of a phase; else once ``every`` seconds have passed since ``saved``."""
+    return every <= 0 or saved is None or phase_ended or time.perf_counter() - saved >= every
+
+
 def _episodes_done(spec: RunSpec, position: RunPosition) -> int:
     """Episodes finished before ``position`` (training and test)."""
     if position.phase == "done":
@@ -306,6 +325,8 @@ def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool, clock: 
     start = dataclasses.replace(position)
     total = spec.train_episodes + spec.eval_episodes
     progress = Progress(total, _episodes_done(spec, position), spec.progress, spec.log_every)
+    every = 0.0 if _measures_time(env) else spec.checkpoint_every_s  # a robot's episodes: every one kept
+    saved: float | None = None  # when this process last wrote a checkpoint (time.perf_counter)
     try:
         if position.phase != "done":
             _finish_setup(spec, agent, resume=resume, clock=clock, position=position)
@@ -340,7 +361,9 @@ def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool, clock: 
                 files.diagnostics.write({"phase": phase, "episode": episode, **result.diagnostics})
             position = files.at_sizes(position)
             _advance(position, spec)
-            save_checkpoint(spec.run_dir, position, agent.state_dict(), capture_rng(env), spec.labels)
+            if _checkpoint_due(every=every, saved=saved, phase_ended=position.phase != phase):
+                save_checkpoint(spec.run_dir, position, agent.state_dict(), capture_rng(env), spec.labels)
+                saved = time.perf_counter()
             progress.update(phase, episode, result.reward, position.compute_s, position.exec_s)
     except KeyboardInterrupt as err:  # Ctrl-C, or SIGTERM / SIGHUP through the programs' handler
         reason, code = stop_reason(err)
