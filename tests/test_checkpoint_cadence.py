@@ -1,22 +1,32 @@
-"""Sparse checkpoints on a simulator (``output.checkpoint_every_s``): a stop cuts back to the last checkpoint, and
-resume gives the rows of a run that never stopped."""
+"""Sparse checkpoints on a simulator (``output.checkpoint_every_s``): a stop or a kill leaves the files at (or cut
+back to) the last checkpoint, and resume gives the rows of a run that never stopped."""
 
 from __future__ import annotations
 
+import signal
+
 import pandas as pd
 import pytest
+from support.cli import start_train, wait_for_rows
 
 import sim2real.experiment.runner.run as run_module
 from sim2real.experiment.runformat.checkpoint import load_checkpoint
 from sim2real.experiment.runner.run import _checkpoint_due
 
-TIMED = ["compute_s", "wall_s"]
-ARGS = ["algo=random", "backend=twin", "gap=mild", "seed=5", "train.episodes=9", "eval.episodes=2",
+TIMED = ["compute_s", "wall_s"]  # measured clocks: the only columns that differ between two runs
+#: an hour between checkpoints: within these runs only the first episode and each phase's end are checkpointed
+ARGS = ["algo=random", "backend=twin", "gap=mild", "seed=5", "train.episodes=16", "eval.episodes=2",
         "output.progress=false", "output.checkpoint_every_s=3600"]  # fmt: skip
 
 
+def assert_same_rows(run_dir, reference_dir) -> None:
+    for name in ("episodes.csv", "steps.csv"):
+        got, expected = (pd.read_csv(d / name).drop(columns=TIMED, errors="ignore") for d in (run_dir, reference_dir))
+        pd.testing.assert_frame_equal(got, expected)
+
+
 def test_a_stop_cuts_back_to_the_last_sparse_checkpoint_and_resume_gives_the_same_rows(
-    train_cli, tmp_path, monkeypatch
+    train_cli, tmp_path, monkeypatch, capsys
 ):
     assert train_cli([*ARGS, f"hydra.run.dir={tmp_path / 'reference'}"]) == 0
     calls = {"n": 0}
@@ -30,17 +40,31 @@ def test_a_stop_cuts_back_to_the_last_sparse_checkpoint_and_resume_gives_the_sam
 
     monkeypatch.setattr(run_module, "run_episode", interrupted)
     run_dir = tmp_path / "run"
+    capsys.readouterr()
     assert train_cli([*ARGS, f"hydra.run.dir={run_dir}"]) == 130
+    assert "the 1 finished episode(s) are kept" in capsys.readouterr().out  # the checkpointed ones, not five
     assert load_checkpoint(run_dir)["position"].episode == 1
     assert len(pd.read_csv(run_dir / "episodes.csv")) == 1  # the files cut back to that checkpoint
     monkeypatch.setattr(run_module, "run_episode", real_run_episode)
     assert train_cli([f"resume={run_dir}"]) == 0
-    for name in ("episodes.csv", "steps.csv"):
-        got, expected = (pd.read_csv(d / name) for d in (run_dir, tmp_path / "reference"))
-        pd.testing.assert_frame_equal(
-            got.drop(columns=TIMED, errors="ignore"), expected.drop(columns=TIMED, errors="ignore")
-        )
+    assert_same_rows(run_dir, tmp_path / "reference")
     assert load_checkpoint(run_dir)["position"].phase == "done"  # the end is always checkpointed
+
+
+def test_a_sigkill_after_the_last_sparse_checkpoint_resumes_to_the_same_rows(train_cli, tmp_path):
+    run_dir = tmp_path / "run"
+    process = start_train(ARGS, run_dir, tmp_path)
+    wait_for_rows(run_dir / "steps.csv", 1 + 4 * 10 + 3, process)  # 4 episodes and 3 steps into the fifth
+    process.send_signal(signal.SIGKILL)
+    process.communicate(timeout=30)
+    position = load_checkpoint(run_dir)["position"]
+    finished = len(pd.read_csv(run_dir / "episodes.csv"))
+    assert (position.phase, position.episode) == ("train", 1)  # only the first episode was checkpointed ...
+    assert 4 <= finished < 16  # ... and the kill left finished rows after it (and a partial episode)
+    assert train_cli([f"resume={run_dir}"]) == 0  # in this process: quicker, same code path
+    assert list(pd.read_csv(run_dir / "setup.csv")["resumed_at"]) == [0, 1]  # resumed from the checkpoint
+    assert train_cli([*ARGS, f"hydra.run.dir={tmp_path / 'reference'}"]) == 0
+    assert_same_rows(run_dir, tmp_path / "reference")
 
 
 @pytest.mark.parametrize(
