@@ -10,8 +10,12 @@ import pytest
 from support.cli import start_train, wait_for_rows
 
 import sim2real.experiment.runner.run as run_module
+from sim2real.apps.emulator.faults import EmulatorFaults
+from sim2real.apps.emulator.server import RobotEmulator
+from sim2real.experiment.factory import build_world
 from sim2real.experiment.runformat.checkpoint import load_checkpoint
 from sim2real.experiment.runner.run import _checkpoint_due
+from sim2real.robots.sim import SimParams
 
 TIMED = ["compute_s", "wall_s"]  # measured clocks: the only columns that differ between two runs
 #: an hour between checkpoints: within these runs only the first episode and each phase's end are checkpointed
@@ -80,15 +84,17 @@ def test_when_a_checkpoint_is_due(every, saved, phase_ended, due):
     assert _checkpoint_due(every=every, saved=saved, phase_ended=phase_ended) is due
 
 
-def test_a_robot_checkpoints_every_episode_whatever_the_cadence():
-    class Robot:  # an env whose backend measures time, as the ROS backend does
-        measures_time = True
-
-        @property
-        def unwrapped(self):
-            return self
-
-    class Simulator(Robot):
-        measures_time = False
-
-    assert run_module._measures_time(Robot()) and not run_module._measures_time(Simulator())
+def test_a_robot_checkpoints_every_episode_whatever_the_cadence(train_cli, tmp_path, capsys):
+    """Against the robot emulator (the ROS backend measures time): a lost robot keeps every finished episode."""
+    world = build_world(arena="icra2019", case="1v2")
+    with RobotEmulator(world, SimParams(), EmulatorFaults(), time_scale=1000.0, publish_hz=50.0) as emulator:
+        emulator.faults.drop_after_goals = 34  # during the fourth episode or later (at most 11 drives per episode)
+        emulator.faults.down_s = float("inf")
+        args = ["algo=random", "case=1v2", "backend=ros", "backend.host=127.0.0.1", f"backend.port={emulator.port}",
+                "backend.settle_s=0.0", "backend.reconnect_initial_s=0.1", "backend.reconnect_budget_s=0.5",
+                "backend.scan_timeout_s=1.0", "backend.pose_timeout_s=1.0", "train.episodes=8", "eval.episodes=0",
+                "seed=2", "output.progress=false", "output.checkpoint_every_s=3600"]  # fmt: skip
+        assert train_cli([*args, f"hydra.run.dir={tmp_path / 'run'}"]) == 3  # the robot was lost
+    kept = len(pd.read_csv(tmp_path / "run" / "episodes.csv"))
+    assert 3 <= kept < 8 and load_checkpoint(tmp_path / "run")["position"].episode == kept
+    assert f"the {kept} finished episode(s) are kept" in capsys.readouterr().out
