@@ -1,4 +1,5 @@
-"""The checkpoint of a run (``<run dir>/checkpoint.pt``): its contents, written atomically after every episode.
+"""The checkpoint of a run (``<run dir>/checkpoint.pt``): its contents, written atomically after every episode
+(on a simulator at most every ``output.checkpoint_every_s`` seconds when that is set).
 
 A checkpoint holds everything needed to continue exactly where the last finished episode left off: the agent's
 ``state_dict()`` (weights, optimiser, replay buffer or data set, its own generators), the python / numpy / torch

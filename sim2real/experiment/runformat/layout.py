@@ -10,7 +10,7 @@ STEPS_CSV = "steps.csv"  #: one row per iteration
 DIAGNOSTICS_JSONL = "diagnostics.jsonl"  #: what the agent reported after each training episode
 #: one row per process that worked on the run (the fresh start, then each resume): its set-up and compile time
 SETUP_CSV = "setup.csv"
-CHECKPOINT = "checkpoint.pt"  #: everything needed to continue, rewritten after every episode
+CHECKPOINT = "checkpoint.pt"  #: everything needed to continue, rewritten after episodes (output.checkpoint_every_s)
 CHECKPOINT_TMP = ".checkpoint.pt.tmp"  #: the checkpoint being written (hidden: not matched by checkpoint* globs)
 FIELD_RECORD = "field.json"  #: simulated backends: the reality gap, the drawn field and its optima
 TRANSFER_RECORD = "transfer.json"  #: fine-tune and zero-shot runs: the run whose agent this one started from
