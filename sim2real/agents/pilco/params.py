@@ -157,6 +157,10 @@ class PilcoParams:
     #: where rollouts start: the observed resets, a Gaussian fitted to them, the task's own sampler (task);
     #: null = the task's choice (TaskModel.start)
     start_distribution: StartDistribution | None = None
+    #: fraction of the K start particles drawn from the states visited in the data (any step of any episode)
+    #: instead of the start distribution: with a horizon shorter than the episode, the policy is then also
+    #: optimised where episodes go after the horizon (0 = the start distribution only, PILCO's objective)
+    start_visited: float = 0.0
     #: refit the particles to one Gaussian every step (PILCO's choice); false keeps per-particle Gaussians
     moment_matching: bool = True
     covariance: Covariance = Covariance.full  #: full (Cholesky) or diag
@@ -222,6 +226,7 @@ class PilcoParams:
         for key in ("novelty_optimism", "novelty_optimism_start"):
             within(f"algo.{key}", getattr(self, key), 0.0, 1.0)
         within("algo.discount", self.discount, 0.0, 1.0, open_low=True)
+        within("algo.start_visited", self.start_visited, 0.0, 1.0)
         one_of("algo.compile", self.compile, COMPILE_MODES)
         require(
             self.compile_cache is None or bool(str(self.compile_cache).strip()),
