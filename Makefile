@@ -21,9 +21,11 @@ train: $(BIN)/.installed
 	$(BIN)/sim2real-train $(ARGS)
 
 # the README's test command: lint (ruff), the layer contract (import-linter), types (mypy), the docs site (strict:
-# a broken link, anchor or reference fails), then the tests
+# a broken link, anchor or reference fails), then the tests on two workers (pytest-xdist; every test writes only to
+# its own temporary dir and binds free ports). TEST_WORKERS=0 runs them in one process.
+TEST_WORKERS ?= 2
 test: lint docs
-	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q $(ARGS)
+	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q -n $(TEST_WORKERS) $(ARGS)
 
 # the documentation site, from docs/ and the docstrings, into build/site/ (mkdocs.yml: strict)
 docs: $(BIN)/.installed

@@ -1,5 +1,6 @@
 """Shared test set-up: no numba compiles, and fixtures running sim2real-train in-process or in a subprocess."""
 
+import logging
 import os
 import signal
 import subprocess
@@ -31,6 +32,21 @@ settings.load_profile(os.environ.get("SIM2REAL_HYPOTHESIS", "fixed"))
 # A suite started in the background by a non-interactive shell inherits SIGINT as ignored, and an ignored signal
 # stays ignored in every subprocess: the Ctrl-C tests need Python's own handling, here and in the CLIs they start.
 signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+@pytest.fixture(autouse=True)
+def _root_logging_restored():
+    """Each test leaves the root logger as it found it: a CLI called in-process (Hydra's job logging, the resume
+    path's ``basicConfig``) installs handlers on the test's captured stdout, which pytest closes after the test; a
+    later record from another thread (the rosbridge client's reactor) would hit that closed stream."""
+    root = logging.getLogger()
+    handlers, level = list(root.handlers), root.level
+    yield
+    for handler in root.handlers:
+        if handler not in handlers:
+            handler.close()
+    root.handlers[:] = handlers
+    root.setLevel(level)
 
 
 @pytest.fixture
