@@ -47,6 +47,8 @@ COLD_COMPILE_CPU_S = 30
 #: torch.compile's backend: ``inductor`` generates C++ kernels; ``aot_eager`` traces the same graphs (forward and
 #: backward) without generating code, in seconds (what the tests use where the compiler itself is not the point)
 DEFAULT_BACKEND = "inductor"
+#: inductor's options
+INDUCTOR_OPTIONS: dict[str, object] = {"cpp_wrapper": True}
 
 
 def compiler_available() -> bool:
@@ -180,7 +182,7 @@ class RolloutRunner:
         if self._segment is None:
             use_compile_cache(self.cache_path)
             # a C++ wrapper around the kernels: the Python one cost ~1 us per op (measured: 5.1 -> 4.2 ms per step)
-            options = {"cpp_wrapper": True} if self.backend == "inductor" else None
+            options = dict(INDUCTOR_OPTIONS) if self.backend == "inductor" else None
             self._segment = torch.compile(
                 rollout_segment, fullgraph=True, dynamic=False, backend=self.backend, options=options
             )

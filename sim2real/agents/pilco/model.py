@@ -224,6 +224,13 @@ class FrozenDynamics:
     noise_var: torch.Tensor
     classes: list[int] = field(default_factory=list)
     class_from_transition: bool = False
+    _derived: dict[str, torch.Tensor] = field(default_factory=dict, repr=False, compare=False)
+
+    def noise_diag(self) -> torch.Tensor:
+        """diag(noise_var) (Dc, Dc), made once per snapshot (the eager rollout adds it every step)."""
+        if "noise_diag" not in self._derived:
+            self._derived["noise_diag"] = torch.diag(self.noise_var)
+        return self._derived["noise_diag"]
 
     def tensors(self) -> list[torch.Tensor]:
         """Every tensor, in a fixed order (the compiled rollout takes them as inputs)."""

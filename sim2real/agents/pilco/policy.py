@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import torch
 from torch import nn
@@ -41,26 +41,54 @@ class PolicyHead:
     """How the last layer's outputs become actions: probabilities (discrete) or a bounded box action.
 
     ``low`` / ``high``: (Da,) box bounds (unused for discrete actions); ``logit_bound``: logits = b tanh(raw / b).
+    A box action is centre + half_range tanh(raw), with centre = (low + high) / 2 and half_range = (high - low) / 2.
     """
 
     discrete: bool
     low: torch.Tensor
     high: torch.Tensor
     logit_bound: float | None
+    centre: torch.Tensor = field(init=False, repr=False)
+    half_range: torch.Tensor = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "centre", 0.5 * (self.low + self.high))
+        object.__setattr__(self, "half_range", 0.5 * (self.high - self.low))
 
     def __call__(self, out: torch.Tensor) -> torch.Tensor:
         if self.discrete:
             if self.logit_bound is not None:
                 out = self.logit_bound * torch.tanh(out / self.logit_bound)
             return torch.softmax(out, dim=-1)
-        return self.low + 0.5 * (torch.tanh(out) + 1.0) * (self.high - self.low)
+        return torch.addcmul(self.centre, self.half_range, torch.tanh(out))
 
 
-def population_linear(h: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
-    """h (P|1, N, in) -> (P, N, out) for a population of layers, weight (P, out, in), bias (P, out)."""
+#: one layer of a policy population, as the batched product wants it: weight (P, in, out), bias (P, 1, out)
+Layer = tuple[torch.Tensor, torch.Tensor]
+
+
+def population_layers(params: list[torch.Tensor]) -> list[Layer]:
+    """``params`` (weights (P, out, in) and biases (P, out), alternating) as :data:`Layer` s, once per rollout
+    rather than once per step."""
+    return [(params[i].transpose(1, 2), params[i + 1].unsqueeze(1)) for i in range(0, len(params), 2)]
+
+
+def population_linear(h: torch.Tensor, layer: Layer) -> torch.Tensor:
+    """h (P|1, N, in) -> (P, N, out) for a population of layers (:data:`Layer`)."""
+    weight, bias = layer
     if h.shape[0] != weight.shape[0]:
         h = h.expand(weight.shape[0], *h.shape[1:])
-    return torch.baddbmm(bias.unsqueeze(1), h, weight.transpose(1, 2))
+    return torch.baddbmm(bias, h, weight)
+
+
+def layers_forward(layers: list[Layer], inputs: torch.Tensor, head: PolicyHead) -> torch.Tensor:
+    """Outputs (P, N, A) of a population of tanh MLPs (:func:`population_layers`) on inputs (P|1, N, in)."""
+    h = inputs
+    for i, layer in enumerate(layers):
+        h = population_linear(h, layer)
+        if i < len(layers) - 1:
+            h = torch.tanh(h)
+    return head(h)
 
 
 def policy_forward(params: list[torch.Tensor], inputs: torch.Tensor, head: PolicyHead) -> torch.Tensor:
@@ -68,13 +96,7 @@ def policy_forward(params: list[torch.Tensor], inputs: torch.Tensor, head: Polic
 
     ``params`` alternate weights (P, out, in) and biases (P, out), layer by layer; hidden layers are tanh.
     """
-    h = inputs
-    n_layers = len(params) // 2
-    for i in range(n_layers):
-        h = population_linear(h, params[2 * i], params[2 * i + 1])
-        if i < n_layers - 1:
-            h = torch.tanh(h)
-    return head(h)
+    return layers_forward(population_layers(params), inputs, head)
 
 
 def fold_input(params: list[torch.Tensor], centre: torch.Tensor, gain: torch.Tensor) -> list[torch.Tensor]:

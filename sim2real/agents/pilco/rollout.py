@@ -22,9 +22,10 @@ from dataclasses import dataclass
 import torch
 from torch.nn import functional as F
 
+from sim2real.agents.pilco.fused import moment_match_resample
 from sim2real.agents.pilco.model import DropoutDynamics, FrozenDynamics
 from sim2real.agents.pilco.novelty import NoveltyPrior
-from sim2real.agents.pilco.policy import PolicyHead, fold_input, policy_forward
+from sim2real.agents.pilco.policy import Layer, PolicyHead, fold_input, layers_forward, population_layers
 from sim2real.envs.model_task import FeasibleFn, RewardFn, TerminationFn
 
 
@@ -181,7 +182,7 @@ def cholesky_factor(cov: torch.Tensor, ladder: tuple[float, ...]) -> tuple[torch
 
 
 def _branch(
-    problem: RolloutProblem, params: list[torch.Tensor], state: torch.Tensor, class_in: list[torch.Tensor], gumbel_t
+    problem: RolloutProblem, layers: list[Layer], state: torch.Tensor, class_in: list[torch.Tensor], gumbel_t
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """(first-layer action term (P|1, K|1, B, h), action rows for the reward (P, K, B, A), weights (P, K, B)).
 
@@ -189,7 +190,7 @@ def _branch(
     """
     cfg, model = problem.settings, problem.model
     inputs = torch.cat([state, *class_in], dim=-1) if class_in else state
-    out = policy_forward(params, inputs, problem.head)  # (P, K, A): probabilities or box actions
+    out = layers_forward(layers, inputs, problem.head)  # (P, K, A): probabilities or box actions
     p, k, n = out.shape
     if not problem.head.discrete:  # a box action, raw units (the model's encoding is folded into action_w)
         return F.linear(out, model.action_w).unsqueeze(2), out.unsqueeze(2), torch.full((1, 1, 1), 1.0 / k)
@@ -247,36 +248,40 @@ def _transition(
 
 
 def _resample(
-    cfg: RolloutSettings, next_state: torch.Tensor, weights: torch.Tensor, noise_var: torch.Tensor, z: torch.Tensor
-) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """K new particles (P, K, Dc) from the weighted next states (P, K, B, Dc); (particles, retries, failures)."""
+    cfg: RolloutSettings, model: FrozenDynamics, next_state: torch.Tensor, weights: torch.Tensor, z: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor | None]:
+    """K new particles (P, K, Dc) from the weighted next states (P, K, B, Dc); (particles, retries, failures).
+
+    The counters are None where nothing can fail (no Cholesky factor) or, eagerly, where the first jitter worked
+    for every policy. Compiled, the tiny products are elementwise sums (they fuse) and the counters are tensors
+    (one graph whatever happens); eagerly, full moment matching is one autograd node
+    (:func:`~sim2real.agents.pilco.fused.moment_match_resample`)."""
+    noise_var = model.noise_var
     p, k, b, d = next_state.shape
-    zero = torch.zeros(p, dtype=torch.long)
     if not cfg.moment_matching:  # per-particle Gaussian of its own action mixture, diagonal
         if b == 1:
-            return next_state[:, :, 0] + z * torch.sqrt(noise_var + cfg.jitter_ladder[0]), zero, zero.bool()
+            return next_state[:, :, 0] + z * torch.sqrt(noise_var + cfg.jitter_ladder[0]), None, None
         w = weights / weights.sum(2, keepdim=True).clamp(min=1e-12)  # a terminated particle has weight 0
         mean = (w.unsqueeze(-1) * next_state).sum(2)
         var = (w.unsqueeze(-1) * (next_state - mean.unsqueeze(2)) ** 2).sum(2) + noise_var
-        return mean + z * torch.sqrt(var + cfg.jitter_ladder[0]), zero, zero.bool()
+        return mean + z * torch.sqrt(var + cfg.jitter_ladder[0]), None, None
     w = weights.expand(p, k, b).reshape(p, 1, k * b)
     flat = next_state.reshape(p, k * b, d)
-    # compiled: the tiny products as elementwise sums (they fuse), eager: matmuls (fewer library calls)
-    elementwise = torch.compiler.is_compiling()
-    mean = (w.transpose(1, 2) * flat).sum(1, keepdim=True) if elementwise else w @ flat  # (P, 1, Dc)
+    if not torch.compiler.is_compiling():
+        if cfg.covariance == "full":
+            return moment_match_resample(flat, w.view(p, k * b), model.noise_diag(), z, cfg.jitter_ladder)
+        mean = w @ flat  # (P, 1, Dc)
+        var = (w @ (flat - mean) ** 2) + noise_var
+        return mean + z * torch.sqrt(var + cfg.jitter_ladder[0]), None, None
+    mean = (w.transpose(1, 2) * flat).sum(1, keepdim=True)  # (P, 1, Dc)
     diff = flat - mean
+    weighted = diff * w.transpose(1, 2)
     if cfg.covariance == "diag":
-        var = (w @ diff**2) + noise_var
-        return mean + z * torch.sqrt(var + cfg.jitter_ladder[0]), zero, zero.bool()
-    if elementwise:
-        weighted = diff * w.transpose(1, 2)
-        cov = (weighted.unsqueeze(-1) * diff.unsqueeze(-2)).sum(1) + torch.diag(noise_var)
-    else:
-        cov = (diff.transpose(1, 2) * w) @ diff + torch.diag(noise_var)
+        var = (weighted * diff).sum(1, keepdim=True) + noise_var
+        return mean + z * torch.sqrt(var + cfg.jitter_ladder[0]), None, None
+    cov = (weighted.unsqueeze(-1) * diff.unsqueeze(-2)).sum(1) + torch.diag(noise_var)
     factor, retries, failed = cholesky_factor(cov, cfg.jitter_ladder)
-    if elementwise:
-        return mean + (z.view(1, k, 1, d) * factor.unsqueeze(1)).sum(-1), retries, failed
-    return mean + z @ factor.transpose(1, 2), retries, failed
+    return mean + (z.view(1, k, 1, d) * factor.unsqueeze(1)).sum(-1), retries, failed
 
 
 @dataclass
@@ -294,7 +299,7 @@ class StepCarry:
 
 def rollout_step(
     problem: RolloutProblem,
-    params: list[torch.Tensor],
+    layers: list[Layer],
     masks: list[torch.Tensor],
     carry: StepCarry,
     z_t: torch.Tensor,
@@ -303,12 +308,13 @@ def rollout_step(
 ) -> StepCarry:
     """One step for every policy and particle: act, predict, score, moment-match and resample.
 
-    ``params``: the folded policy population; ``masks``: [(1, K, 1, h)]; ``z_t``: (K, Dc) resampling noise;
+    ``layers``: the folded policy population (:func:`~sim2real.agents.pilco.policy.population_layers`); ``masks``:
+    [(1, K, 1, h)]; ``z_t``: (K, Dc) resampling noise;
     ``discount_t``: the 0-d discount of this step (a tensor, so one compiled graph serves every step).
     """
     cfg, model = problem.settings, problem.model
     state, class_in, alive = carry.state, carry.class_in, carry.alive
-    action_term, actions, weights = _branch(problem, params, state, class_in, gumbel_t)
+    action_term, actions, weights = _branch(problem, layers, state, class_in, gumbel_t)
     prior = problem.prior
     kernel = prior is not None and prior.kernel_classes  # the observed classes replace the class heads
     next_state, probs = _transition(
@@ -332,13 +338,15 @@ def rollout_step(
     if cfg.categorical_inputs:
         w_row = weights / weights.sum(2, keepdim=True).clamp(min=1e-12)
         class_in = [(w_row.unsqueeze(-1) * q).sum(2) for q in probs]
-    state, tried, failed = _resample(cfg, next_state, weights, model.noise_var, z_t)
+    state, tried, failed = _resample(cfg, model, next_state, weights, z_t)
+    if tried is None or failed is None:  # eager, and the first jitter worked: nothing to count
+        return StepCarry(state, class_in, alive, total, carry.retries, carry.failures)
     return StepCarry(state, class_in, alive, total, carry.retries + tried, carry.failures + failed)
 
 
 def rollout_segment(
     problem: RolloutProblem,
-    params: list[torch.Tensor],
+    layers: list[Layer],
     masks: list[torch.Tensor],
     carry: StepCarry,
     z: torch.Tensor,
@@ -350,9 +358,9 @@ def rollout_segment(
     The unit that :mod:`sim2real.agents.pilco.compiled` compiles: one graph per segment length, so a long
     horizon is a few calls of one graph (its compile time does not grow with the horizon).
     """
-    for t in range(discounts.shape[0]):
-        gumbel_t = gumbel[t] if gumbel is not None else None
-        carry = rollout_step(problem, params, masks, carry, z[t], gumbel_t, discounts[t])
+    gumbels = gumbel.unbind(0) if gumbel is not None else [None] * discounts.shape[0]
+    for z_t, gumbel_t, discount_t in zip(z.unbind(0), gumbels, discounts.unbind(0), strict=True):
+        carry = rollout_step(problem, layers, masks, carry, z_t, gumbel_t, discount_t)
     return carry
 
 
@@ -360,9 +368,15 @@ def rollout_segment(
 SegmentFn = Callable[..., StepCarry]
 
 
-def segment_length(horizon: int, longest: int = 25) -> int:
-    """The largest divisor of ``horizon`` up to ``longest``: the steps of one compiled segment."""
-    return max(d for d in range(1, min(horizon, longest) + 1) if horizon % d == 0)
+#: the most rollout steps in one compiled segment
+MAX_SEGMENT_STEPS = 25
+
+
+def segment_length(horizon: int, longest: int | None = None) -> int:
+    """The largest divisor of ``horizon`` up to ``longest`` (default :data:`MAX_SEGMENT_STEPS`): the steps of one
+    compiled segment."""
+    most = MAX_SEGMENT_STEPS if longest is None else longest
+    return max(d for d in range(1, min(horizon, most) + 1) if horizon % d == 0)
 
 
 def expected_return(
@@ -379,7 +393,7 @@ def expected_return(
     the horizon runs as segments of ``steps_per_segment`` steps (default: all in one).
     """
     cfg, model = problem.settings, problem.model
-    params = fold_input(params, problem.policy_centre, problem.policy_gain)
+    layers = population_layers(fold_input(params, problem.policy_centre, problem.policy_gain))
     p, k = params[0].shape[0], noise.start_states.shape[0]
     state = noise.start_states.unsqueeze(0).expand(p, *noise.start_states.shape).contiguous()
     class_in = []
@@ -387,14 +401,21 @@ def expected_return(
         starts = one_hot_classes(noise.start_classes, model.classes)
         class_in = [c.unsqueeze(0).expand(p, *c.shape).contiguous() for c in starts]
     alive = torch.ones(p, k, 1) if problem.termination is not None else None
+    total = torch.zeros(p)
+    if segment is not rollout_segment and torch.is_grad_enabled():
+        # the carry of every later segment depends on the policy: the first one's inputs require gradients too, so
+        # that one compiled graph (not a second one for the first segment) serves every segment
+        state, total = state.clone().requires_grad_(), total.requires_grad_()
+        alive = alive.requires_grad_() if alive is not None else None
+        class_in = [c.clone().requires_grad_() for c in class_in]
     counters = [torch.zeros(p, dtype=torch.long) for _ in range(2)]  # distinct tensors: aliasing would recompile
-    carry = StepCarry(state, class_in, alive, torch.zeros(p), *counters)
+    carry = StepCarry(state, class_in, alive, total, *counters)
     masks = [m.view(1, k, 1, -1) for m in noise.masks]
     discounts = cfg.discount ** torch.arange(cfg.horizon, dtype=torch.float32)
     length = steps_per_segment or cfg.horizon
     for t in range(0, cfg.horizon, length):
         gumbel = noise.gumbel[t : t + length] if noise.gumbel is not None else None
         carry = segment(
-            problem, params, masks, carry, noise.resample[t : t + length], gumbel, discounts[t : t + length]
+            problem, layers, masks, carry, noise.resample[t : t + length], gumbel, discounts[t : t + length]
         )
     return RolloutResult(carry.total, carry.retries.sum(), carry.failures.sum())

@@ -1,0 +1,53 @@
+"""The eager rollout's fused moment matching: the same particles and gradients as the plain tensor code that the
+compiled rollout traces, including where the first jitter fails and the ladder (or its diagonal fallback) is used."""
+
+import pytest
+import torch
+from torch.autograd import gradcheck
+
+from sim2real.agents.pilco.fused import moment_match_resample
+from sim2real.agents.pilco.rollout import cholesky_factor, jitter_ladder
+
+LADDER = jitter_ladder(1e-6, 5)
+
+
+def _plain(states, weights, base, z):
+    """What the branch-free code computes: weighted mean and covariance, the ladder's factor, mean + L z."""
+    mean = weights.unsqueeze(1) @ states
+    diff = states - mean
+    cov = (diff.transpose(1, 2) * weights.unsqueeze(1)) @ diff + base
+    factor, retries, failed = cholesky_factor(cov, LADDER)
+    return mean + z @ factor.transpose(1, 2), retries, failed
+
+
+def _inputs(kind: str):
+    """Two policies' weighted next states (P=2, N=12, D=3), float64; ``degenerate``: no covariance can be factored."""
+    generator = torch.Generator().manual_seed(0)
+    states = torch.randn(2, 12, 3, dtype=torch.float64, generator=generator)
+    weights = torch.rand(2, 12, dtype=torch.float64, generator=generator)
+    weights = weights / weights.sum(1, keepdim=True)
+    noise = torch.rand(3, dtype=torch.float64, generator=generator) * 0.1
+    if kind == "degenerate":  # rank 1 and a negative noise variance: every try fails, the diagonal is used
+        states[:, :, 1:] = 0.0
+        noise = -0.5 * torch.ones(3, dtype=torch.float64)
+    z = torch.randn(5, 3, dtype=torch.float64, generator=generator)
+    return states.requires_grad_(), weights.requires_grad_(), torch.diag(noise), z
+
+
+@pytest.mark.parametrize("kind", ["regular", "degenerate"])
+def test_fused_moment_matching_is_the_plain_computation(kind):
+    states, weights, base, z = _inputs(kind)
+    fused, retries, failed = moment_match_resample(states, weights, base, z, LADDER)
+    plain, plain_retries, plain_failed = _plain(states, weights, base, z)
+    assert torch.allclose(fused, plain, rtol=1e-10, atol=1e-12)
+    if kind == "regular":
+        assert retries is None and failed is None and not plain_failed.any() and (plain_retries == 0).all()
+    else:
+        assert retries is not None and failed is not None and failed.all()
+        assert torch.equal(retries, plain_retries) and torch.equal(failed, plain_failed)
+    upstream = torch.randn_like(plain)
+    expected = torch.autograd.grad(plain, (states, weights), upstream)
+    got = torch.autograd.grad(fused, (states, weights), upstream)
+    for g, e in zip(got, expected, strict=True):
+        assert torch.allclose(g, e, rtol=1e-8, atol=1e-10)
+    assert gradcheck(lambda s, w: moment_match_resample(s, w, base, z, LADDER)[0], (states, weights))
