@@ -19,7 +19,7 @@ from sim2real.envs.oracle import (
     solve_visibility,
     visibility_map,
 )
-from sim2real.robots.base import Backend, MoveOutcome
+from sim2real.robots.base import Backend, MoveOutcome, SimulatedField
 from sim2real.sensing.detection import Detection, DetectionParams, detect_enemies
 from sim2real.world.arena import ArenaError
 from sim2real.world.build import World
@@ -80,15 +80,15 @@ class ArenaEnv(gym.Env[np.ndarray, int]):
         self.backend, self.backend_params = backend, backend_params
         self.lidar = self.backend_params.lidar
         self.nominal_oracle = self._solve_oracle()
-        field = getattr(self.backend, "field", None)
+        field = self.backend.field if isinstance(self.backend, SimulatedField) else None
         #: the optimum of the world the robot really is in: the nominal one, or that of the gap's field
         self.oracle = (
             solve_field(self.world, field, self.lidar, self.detection_params)
             if field is not None and field.params.active
             else self.nominal_oracle
         )
-        if detection_slots < max(1, case_params.target):
-            raise ArenaError(f"detection_slots = {detection_slots} must be at least case.target = {case_params.target}")
+        if detection_slots < max(1, self.target):
+            raise ArenaError(f"detection_slots = {detection_slots} must be at least case.target = {self.target}")
         self.slots = detection_slots
         b = self.world.arena.bounds
         low = np.array([b.x_min - 1, b.y_min - 1] + [PAD] * 2 * self.slots + [0], dtype=np.float32)
@@ -107,7 +107,10 @@ class ArenaEnv(gym.Env[np.ndarray, int]):
 
     @property
     def target(self) -> int:
-        return self.world.case.target
+        """n: the number of detected enemies that earns reward 1."""
+        target = self.world.case.target
+        assert target is not None  # Case resolves null to its number of enemies
+        return target
 
     def _solve_oracle(self) -> OracleResult:
         """The best possible episode; fails when no rewarding cell can be reached from the start."""
@@ -128,9 +131,9 @@ class ArenaEnv(gym.Env[np.ndarray, int]):
         gap's clutter included, one move's drift); the oracle then maximises the summed reward probabilities. This
         is what a perfect policy earns on average; ``self.oracle`` is the noise-free optimum.
         """
-        field = getattr(self.backend, "field", None)
-        if field is None:
+        if not isinstance(self.backend, SimulatedField):
             raise TypeError(f"{type(self.backend).__name__} has no simulated field to probe")
+        field = self.backend.field
         probe_backend = copy.deepcopy(self.backend)
         probe_backend.reset(self.world.case.start_pose, seed=seed)
 

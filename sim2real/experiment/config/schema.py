@@ -14,6 +14,7 @@ CLI runs them by building every parameter object before anything is written.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from enum import StrEnum
 from importlib.resources import files
@@ -23,7 +24,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, OmegaConf
 
 from sim2real.agents.registry import ALGORITHMS, params_class
-from sim2real.core.checks import at_least, non_negative, one_of, require
+from sim2real.core.checks import at_least, at_most, non_negative, one_of, require
 from sim2real.envs.gym_task import TaskParams, run_labels
 from sim2real.robots.ros.params import RosParams
 from sim2real.robots.sim import SimParams
@@ -36,10 +37,12 @@ from sim2real.world.case import Case
 class TrainSection:
     """``train.*``: the training phase."""
 
-    episodes: int = 400  #: training episodes; the config defaults it to ``algo.train_episodes``
+    #: training episodes; null = the algorithm's own default, ``algo.train_episodes`` (Deep PILCO 30, DQL and
+    #: random 400: the paper stopped its real-robot DQL runs at 400)
+    episodes: int | None = None
 
     def __post_init__(self) -> None:
-        at_least("train.episodes", self.episodes, 1)
+        at_least("train.episodes", self.episodes, 1, optional=True)
 
 
 @dataclass
@@ -57,7 +60,7 @@ class OutputSection:
     """``output.*``: what the run prints (files are always written)."""
 
     progress: bool = True  #: a tqdm bar over episodes when stderr is a terminal, plain lines otherwise
-    log_every: int = 10  #: plain progress lines every N episodes when no bar is shown (0: none)
+    log_every: int = 10  #: without a bar, a plain progress line every N episodes (and the last); 0: none
 
     def __post_init__(self) -> None:
         non_negative("output.log_every", self.log_every)
@@ -75,10 +78,12 @@ class TransferMode(StrEnum):
 class TransferSection:
     """``transfer.*``: start from the final agent of another run (policy transfer, e.g. simulator to twin).
 
-    ``mode``: ``none`` (learn from scratch), ``finetune`` (load the source run's final agent, then train
-    ``train.episodes`` episodes and test), ``zero_shot`` (load it and run only the ``eval.episodes`` test episodes:
-    nothing is learnt). ``source``: the trained run's directory, or a folder holding runs (the one with this
-    run's ``algo.name``, ``case.name`` and ``seed`` is taken, so a multirun can pair every job with its source).
+    Attributes:
+        mode: ``none`` (learn from scratch), ``finetune`` (load the source run's final agent, then train
+            ``train.episodes`` episodes and test), ``zero_shot`` (load it and run only the ``eval.episodes`` test
+            episodes: nothing is learnt).
+        source: the trained run's directory, or a folder holding runs (the one with this run's ``algo.name``,
+            ``case.name`` and ``seed`` is taken, so a multirun can pair every job with its source).
     """
 
     mode: TransferMode = TransferMode.none
@@ -101,29 +106,40 @@ class TransferSection:
 MAX_SEED = 2**32 - 1
 
 
+def max_torch_threads() -> int:
+    """The most torch threads a run may ask for: four per core of this machine (more only thrash, and a huge
+    number exhausts the machine's thread limit for every process on it)."""
+    return 4 * (os.cpu_count() or 1)
+
+
+def check_torch_threads(value: int) -> None:
+    at_least("torch_threads", value, 1)
+    at_most("torch_threads", value, max_torch_threads(), why=f"4 per core of this machine's {os.cpu_count()} cores")
+
+
 @dataclass
 class TrainConfig:
     """The primary config of ``sim2real-train`` (``conf/config.yaml``)."""
 
-    seed: int = 0  #: seeds python, numpy (also tianshou's exploration), torch and the environment
+    seed: int = 0  #: seeds python, numpy (tianshou's exploration), torch, the replay buffer and the environment
     train: TrainSection = field(default_factory=TrainSection)
     eval: EvalSection = field(default_factory=EvalSection)
     resume: str | None = None  #: a run dir to continue (``sim2real-train resume=<run dir>``)
     output: OutputSection = field(default_factory=OutputSection)
     torch_threads: int = 1  #: torch.set_num_threads; 1 is fastest for these tiny networks
-    #: torch.set_flush_denormal: denormal floats (trained networks produce them) made Deep PILCO's fits 2-3x slower
+    #: torch.set_flush_denormal: trained networks produce denormal floats, which slow Deep PILCO's fits on x86
     torch_flush_denormal: bool = True
     #: the environment: the built-in arena (default) or a Gymnasium task (``task=pendulum``)
     task: TaskParams = field(default_factory=TaskParams)
     transfer: TransferSection = field(default_factory=TransferSection)
-    arena: ArenaParams = MISSING
-    case: Case = MISSING
-    detection: DetectionParams = MISSING
-    backend: Any = MISSING
-    algo: Any = MISSING
+    arena: ArenaParams = MISSING  #: the field: walls, obstacles, zones and the decision grid
+    case: Case = MISSING  #: where the robot starts, where the enemies stand, how many to see
+    detection: DetectionParams = MISSING  #: the LiDAR enemy detector
+    backend: Any = MISSING  #: what executes the moves: a simulator (``sim``, ``twin``) or a robot (``ros*``)
+    algo: Any = MISSING  #: the learning algorithm and its settings
 
     def __post_init__(self) -> None:
-        at_least("torch_threads", self.torch_threads, 1)
+        check_torch_threads(self.torch_threads)
         require(
             0 <= self.seed <= MAX_SEED,
             f"seed = {self.seed} must lie in 0..{MAX_SEED} (numpy and tianshou take 32-bit seeds)",
@@ -138,9 +154,12 @@ class EvalAppConfig:
     seed: int | None = None  #: seeds the test episodes; None = the run's own seed
     eval: EvalSection = field(default_factory=EvalSection)
     output: OutputSection = field(default_factory=OutputSection)
-    torch_threads: int = 1
-    torch_flush_denormal: bool = True
-    backend: Any = MISSING
+    torch_threads: int = 1  #: torch.set_num_threads, as in sim2real-train
+    torch_flush_denormal: bool = True  #: torch.set_flush_denormal, as in sim2real-train
+    backend: Any = MISSING  #: where the run's agent is tested (default ``twin``)
+
+    def __post_init__(self) -> None:
+        check_torch_threads(self.torch_threads)
 
 
 def packaged_options(group: str) -> list[str]:
