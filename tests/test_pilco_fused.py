@@ -51,3 +51,53 @@ def test_fused_moment_matching_is_the_plain_computation(kind):
     for g, e in zip(got, expected, strict=True):
         assert torch.allclose(g, e, rtol=1e-8, atol=1e-10)
     assert gradcheck(lambda s, w: moment_match_resample(s, w, base, z, LADDER)[0], (states, weights))
+
+
+def test_eager_and_compiled_rollouts_agree_with_box_actions_and_moment_matching(tmp_path):
+    """One policy, a box action, full moment matching: the eager path (2-D transition rows, the fused moment
+    matching) and the plain tensor code that torch.compile traces (aot_eager) give one J and one gradient."""
+    import gymnasium as gym
+    import numpy as np
+
+    from sim2real.agents.pilco.agent import PilcoAgent
+    from sim2real.agents.pilco.compiled import RolloutRunner
+    from sim2real.agents.pilco.params import PilcoParams
+    from sim2real.agents.pilco.rollout import expected_return
+    from sim2real.agents.pilco.task import PilcoTask
+    from sim2real.envs.model_task import ModelTask
+
+    def reward(state, action, next_state, class_probs):
+        return torch.exp(-0.5 * (next_state**2).sum(-1)) - 0.01 * action[..., 0] ** 2
+
+    space = gym.spaces.Box(-np.inf, np.inf, (3,), np.float32)
+    task = PilcoTask(space, gym.spaces.Box(-1.0, 1.0, (1,), np.float32), ModelTask(reward=reward, episode_length=5))
+    params = PilcoParams(
+        hidden=[16, 16], policy_hidden=[8], particles=6, horizon=4, random_episodes=1, compile="false",
+        model_iterations=5, policy_iterations=2,
+    )  # fmt: skip
+    agent = PilcoAgent(params=params, task=task, seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(2):
+        obs = rng.normal(size=3).astype(np.float32)
+        for _ in range(5):
+            action = rng.uniform(-1, 1, 1).astype(np.float32)
+            nxt = (0.9 * obs + 0.1 * action[0] + 0.05 * rng.normal(size=3)).astype(np.float32)
+            agent.observe(obs, action, 0.0, nxt, False, False)
+            obs = nxt
+        agent.end_episode()
+    problem, noise = agent.rollout_problem(), agent.draw_noise()
+    runner = RolloutRunner(mode="true", cache_dir=str(tmp_path), steps_per_episode=0, backend="aot_eager")
+    results = []
+    for evaluate in (
+        lambda: expected_return(problem, agent.policy.population(), noise),
+        lambda: runner.evaluate(problem, agent.policy.population(), noise),
+    ):
+        agent.policy.zero_grad()
+        objective = evaluate().objective
+        objective.sum().backward()
+        results.append((objective.detach(), torch.cat([p.grad.flatten() for p in agent.policy.parameters()])))
+    (eager, eager_grad), (compiled, compiled_grad) = results
+    assert runner.compiled and runner.new_graphs == 1
+    assert torch.allclose(eager, compiled, rtol=1e-5, atol=1e-6)
+    assert torch.allclose(eager_grad, compiled_grad, rtol=1e-4, atol=1e-6)
+    torch._dynamo.reset()

@@ -77,14 +77,14 @@ def moment_match_resample(
     (P,)), the last two None when the first jitter worked for every policy."""
     from sim2real.agents.pilco.rollout import cholesky_factor
 
-    with torch.no_grad():
-        w = weights.unsqueeze(1)
-        mean = torch.bmm(w, states)  # (P, 1, D)
-        diff = states - mean
-        cov = torch.baddbmm(base, diff.transpose(1, 2) * w, diff)
-        factor, info = torch.linalg.cholesky_ex(cov + ladder[0] * torch.eye(cov.shape[-1]))
-        retries = failed = None
-        if bool(info.any()):  # rare: the whole ladder, as the branch-free version walks it
+    w = weights.detach().unsqueeze(1)  # detached: no graph is recorded here (cheaper than a no_grad block)
+    mean = torch.bmm(w, states.detach())  # (P, 1, D)
+    diff = states.detach() - mean
+    cov = torch.baddbmm(base, diff.transpose(1, 2) * w, diff)
+    factor, info = torch.linalg.cholesky_ex(cov + ladder[0] * torch.eye(cov.shape[-1]))
+    retries = failed = None
+    if bool(info.any()):  # rare: the whole ladder, as the branch-free version walks it
+        with torch.no_grad():
             factor, retries, failed = cholesky_factor(cov, ladder)
     diagonal_only = failed if failed is not None and bool(failed.any()) else None
     particles = _Resample.apply(states, weights, mean, diff, factor, z, diagonal_only)

@@ -232,6 +232,18 @@ class FrozenDynamics:
             self._derived["noise_diag"] = torch.diag(self.noise_var)
         return self._derived["noise_diag"]
 
+    def transposed(self) -> dict[str, torch.Tensor]:
+        """The transition's weights as (in, out) matrices for 2-D products, made once per snapshot: ``state``,
+        ``class`` (with categorical inputs), ``hidden0``, ``hidden1``, ... and ``delta``."""
+        if "state" not in self._derived:
+            self._derived["state"] = self.state_w.T.contiguous()
+            if self.class_w is not None:
+                self._derived["class"] = self.class_w.T.contiguous()
+            for i, (weight, _) in enumerate(self.hidden):
+                self._derived[f"hidden{i}"] = weight.T.contiguous()
+            self._derived["delta"] = self.delta_w.T.contiguous()
+        return self._derived
+
 
 def freeze_dynamics(
     model: DropoutDynamics,

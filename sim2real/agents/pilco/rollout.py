@@ -224,14 +224,18 @@ def _transition(
 
     With ``feasible``, a next state that cannot occur is replaced by the state the move started from (the
     observation net then reads that one). ``class_heads`` False: no class probabilities (an empty list)."""
-    first = F.linear(state, model.state_w, model.first_b)
-    if model.class_w is not None:
-        first = first + F.linear(torch.cat(class_in, -1), model.class_w)
-    h = _masked_relu(first.unsqueeze(2) + action_term, masks[0])
     n_hidden = len(model.hidden)
-    for (weight, bias), mask in zip(model.hidden, masks[1 : 1 + n_hidden], strict=True):
-        h = _masked_relu(F.linear(h, weight, bias), mask)
-    next_state = state.unsqueeze(2) + F.linear(h, model.delta_w, model.delta_b)
+    one_row = state.shape[0] == 1 and action_term.shape[1:3] == (state.shape[1], 1)  # P = 1, one branch
+    if one_row and not torch.compiler.is_compiling():
+        next_state, h = _transition_rows(model, state, class_in, action_term, masks[: 1 + n_hidden])
+    else:
+        first = F.linear(state, model.state_w, model.first_b)
+        if model.class_w is not None:
+            first = first + F.linear(torch.cat(class_in, -1), model.class_w)
+        h = _masked_relu(first.unsqueeze(2) + action_term, masks[0])
+        for (weight, bias), mask in zip(model.hidden, masks[1 : 1 + n_hidden], strict=True):
+            h = _masked_relu(F.linear(h, weight, bias), mask)
+        next_state = state.unsqueeze(2) + F.linear(h, model.delta_w, model.delta_b)
     if feasible is not None:
         keep = feasible(next_state).clamp(0.0, 1.0).unsqueeze(-1)
         next_state = state.unsqueeze(2) + keep * (next_state - state.unsqueeze(2))
@@ -245,6 +249,29 @@ def _transition(
             features = _masked_relu(F.linear(features, weight, bias), mask)
     logits = F.linear(features, model.class_w_out, model.class_b)
     return next_state, [torch.softmax(part, -1) for part in torch.split(logits, model.classes, dim=-1)]
+
+
+def _transition_rows(
+    model: FrozenDynamics,
+    state: torch.Tensor,
+    class_in: list[torch.Tensor],
+    action_term: torch.Tensor,
+    masks: list[torch.Tensor],
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The transition network for one policy and one branch (P = 1, B = 1), eagerly: the same products on the K
+    particles as rows of 2-D matrices (fewer operations than the batched form). Returns the next states
+    (1, K, 1, Dc) and the last hidden features (1, K, 1, h)."""
+    k = state.shape[1]
+    rows = state.view(k, -1)
+    t = model.transposed()
+    pre = torch.addmm(model.first_b, rows, t["state"])
+    if model.class_w is not None:
+        pre = torch.addmm(pre, torch.cat(class_in, -1).view(k, -1), t["class"])
+    h = F.relu(pre + action_term.view(k, -1)) * masks[0].view(k, -1)
+    for i, ((_, bias), mask) in enumerate(zip(model.hidden, masks[1:], strict=True)):
+        h = F.relu(torch.addmm(bias, h, t[f"hidden{i}"])) * mask.view(k, -1)
+    next_rows = rows + torch.addmm(model.delta_b, h, t["delta"])
+    return next_rows.view(1, k, 1, -1), h.view(1, k, 1, -1)
 
 
 def _resample(
@@ -369,7 +396,7 @@ SegmentFn = Callable[..., StepCarry]
 
 
 #: the most rollout steps in one compiled segment
-MAX_SEGMENT_STEPS = 25
+MAX_SEGMENT_STEPS = 2
 
 
 def segment_length(horizon: int, longest: int | None = None) -> int:
