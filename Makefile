@@ -17,8 +17,19 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/pip install --quiet -e '.[dev]'
 	touch $@
 
-train: $(BIN)/.installed
+# Deep PILCO compiles its rollout (torch.compile) for a run's shapes before the first episode; the compiled code is
+# cached per user (~/.cache/sim2real/torch_compile, or algo.compile_cache), so it is paid once per machine.
+# `make warm` pays it now for the run ARGS describe (default: the default run), without running an episode;
+# `make train` warms the default run's shapes once after an install.
+train: $(BIN)/.warm
 	$(BIN)/sim2real-train $(ARGS)
+
+warm: $(BIN)/.installed
+	$(BIN)/sim2real-train compile_only=true $(ARGS)
+
+$(BIN)/.warm: $(BIN)/.installed
+	$(BIN)/sim2real-train compile_only=true
+	touch $@
 
 # the README's test command: lint (ruff), the layer contract (import-linter), types (mypy), the docs site (strict:
 # a broken link, anchor or reference fails), then the tests

@@ -103,3 +103,17 @@ def test_the_default_compile_cache_is_the_per_user_cache_dir(tmp_path, monkeypat
 
 def test_tests_never_write_the_real_user_cache():
     assert Path(os.environ["XDG_CACHE_HOME"]).is_relative_to(tempfile.gettempdir())  # tests/conftest.py sets it
+
+
+def test_compile_only_compiles_and_keeps_no_run_dir(train_cli, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(compiled, "DEFAULT_BACKEND", "aot_eager")
+    torch._dynamo.reset()
+    run_dir = tmp_path / "outputs" / "run"
+    args = [*TINY, "compile_only=true", f"algo.compile_cache={tmp_path / 'cache'}", f"hydra.run.dir={run_dir}"]
+    assert train_cli(args) == 0
+    out = capsys.readouterr().out
+    assert "compiling the Deep PILCO rollout" in out and "compile_only: compiled in" in out
+    assert not run_dir.exists()  # nothing was run, nothing is kept
+    assert train_cli(["algo=dqn", "compile_only=true", f"hydra.run.dir={run_dir}"]) == 0
+    assert "compile_only: this run compiles nothing" in capsys.readouterr().out and not run_dir.exists()
+    torch._dynamo.reset()

@@ -25,9 +25,10 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
+from sim2real.agents.base import prepare_agent
 from sim2real.apps.guard import created_folders, record_job
 from sim2real.core.stopping import stop_reason
-from sim2real.experiment.factory import RunSetupError, build_run
+from sim2real.experiment.factory import BuiltRun, RunSetupError, build_run
 from sim2real.experiment.runformat.layout import RunDir
 from sim2real.experiment.runner.run import STOPPED_EXIT, CannotResume, RunStopped, run_training
 from sim2real.experiment.runner.rundir import RunDirRefused, claim_run_dir, discard_unrecorded
@@ -63,7 +64,10 @@ def launch(
 
     with claim_run_dir(run_dir, resume=resume):  # before connecting to any robot
         setup = SetupClock.start()  # set-up: world, backend connection, agent, warm start, restore, compile
-        built = build_run(cfg if isinstance(cfg, DictConfig) else cfg(), run_dir)
+        config = cfg if isinstance(cfg, DictConfig) else cfg()
+        built = build_run(config, run_dir)
+        if not resume and bool(config.get("compile_only", False)):
+            return _compile_only(built, run_dir, program=program, created=created, extra_files=extra_files)
         if not resume:  # a resumed run says so once its checks have passed (sim2real.experiment.runner.run)
             log.info("starting a run in %s", run_dir)
         try:
@@ -82,6 +86,25 @@ def launch(
         finally:
             built.env.close()
     log.info("finished: %s", summary_line(RunDir(run_dir).episodes_csv))
+    return 0
+
+
+def _compile_only(
+    built: BuiltRun, run_dir: Path, *, program: str, created: Sequence[Path], extra_files: Sequence[str]
+) -> int:
+    """``compile_only=true``: the agent's set-up work (compiling into its cache) and nothing else; the run dir goes."""
+    try:
+        preparation = prepare_agent(built.agent)
+    finally:
+        built.env.close()
+    discard_unrecorded(run_dir, created=created, extra=extra_files)
+    if preparation.compile_cache == "none":
+        print(f"{program}: compile_only: this run compiles nothing ({type(built.agent).__name__}, its settings)")
+    else:
+        print(
+            f"{program}: compile_only: compiled in {preparation.compile_s:.1f} s ({preparation.compile_cpu_s:.1f} s "
+            f"of CPU; {preparation.compile_cache} cache); no episode was run and no run dir is kept"
+        )
     return 0
 
 

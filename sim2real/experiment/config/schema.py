@@ -125,6 +125,9 @@ class TrainConfig:
     train: TrainSection = field(default_factory=TrainSection)
     eval: EvalSection = field(default_factory=EvalSection)
     resume: str | None = None  #: a run dir to continue (``sim2real-train resume=<run dir>``)
+    #: set the run up and compile what it compiles (Deep PILCO's rollout, into ``algo.compile_cache``), then stop
+    #: without running an episode or keeping a run dir: warms the compile cache once (``make warm``)
+    compile_only: bool = False
     output: OutputSection = field(default_factory=OutputSection)
     torch_threads: int = 1  #: torch.set_num_threads; 1 is fastest for these tiny networks
     #: torch.set_flush_denormal: trained networks produce denormal floats, which slow Deep PILCO's fits on x86
