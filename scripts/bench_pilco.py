@@ -11,8 +11,9 @@ Per run: ``episodes_to_optimal`` = the 1-based training episode whose reward fir
 (null if none); ``final_test_reward`` = mean reward of ``--tests`` greedy test episodes after training. Compute per
 episode = wall seconds inside ``act`` + ``end_episode`` of a learning episode (the runner's ``compute_s``); CPU per
 episode = CPU seconds of the process in ``end_episode`` (own loop only; every thread of the process counts, so
-``workers=2`` shows its real cost). Per case and over all runs. A compile (``algo.compile``) happens in the first
-learning episode of a process and shows in ``compile_s``, not in the medians. The last stdout line is one JSON
+``workers=2`` shows its real cost). Per case and over all runs. A compile (``algo.compile``) happens before the
+first episode, in the agent's ``prepare()`` as in ``sim2real-train``, and shows in ``compile_s``, not in the
+medians. The last stdout line is one JSON
 object.
 """
 
@@ -60,7 +61,8 @@ def run_own_loop(case: str, backend: str, seed: int, episodes: int, tests: int, 
     seed_everything(seed)  # after the env, before the agent: the order of sim2real-train's factory
     optimal = env.oracle.reward
     agent = make_agent(PilcoParams(**overrides), env, seed)
-    rewards, compute, cpu, nan_seen, compile_s = [], [], [], False, 0.0
+    compile_s = agent.prepare().compile_s  # set-up, as the runner does: no episode pays for the compile
+    rewards, compute, cpu, nan_seen = [], [], [], False
     for episode in range(episodes):
         result = run_episode(env, agent, learn=True, seed=seed if episode == 0 else None)
         info = result.diagnostics

@@ -1,4 +1,5 @@
-"""Time Deep PILCO's inner steps at given sizes: one model-training step, one policy step, one CMA-ES generation.
+"""Time Deep PILCO's inner steps at given sizes: one model-training step, one policy step (eager and compiled), one
+CMA-ES generation, and what compiling the policy step costs.
 
 Usage::
 
@@ -8,24 +9,33 @@ Usage::
     taskset -c 0,1 .venv/bin/python scripts/bench_pilco_steps.py --compile false --compare-parallel 2  # or processes
 
 Defaults are the sizes of a public PyTorch Deep PILCO at its defaults (BrunoKM/deep-pilco-torch): 4 continuous
-state dims, 1 box action, MC-dropout MLP 2 x 200 with dropout 0.05, model batch 100, K = 10 particles, horizon 24.
-The synthetic task (a random stable linear system, a saturating reward) only sets the sizes; the data are random.
+state dims, 1 box action, MC-dropout MLP 2 x 200 with dropout 0.05, model minibatch 100 rows, K = 10 particles,
+horizon 24. The synthetic task (a random stable linear system, a saturating reward) only sets the sizes; the data
+are random (enough episodes that a minibatch has ``--batch`` rows).
 
 - model step: one Adam step of the dynamics model on a minibatch (forward, backward, update);
 - policy step: one rollout of the policy through the frozen model, its backward pass, clipping and an Adam step;
-- CMA-ES generation: ask, one batched rollout of the whole population (no gradients), tell.
+- CMA-ES generation: ask, one batched rollout of the whole population (no gradients), tell;
+- compile: the policy step's graphs (forward and backward) compiled in a fresh process into a fresh temporary
+  cache (``cold_compile_s``: CPU seconds of that process from the start of the compile to its exit, g++ and any
+  compile workers included), then loaded from that cache by another fresh process (``warm_compile_s``: wall s).
 
-Every variant (eager, compiled) is measured in the same process, interleaved in blocks, after a warm-up (the
-compile happens there and is reported as ``compile_s``). Per-step medians over the blocks, CPU (thread time) and
-wall, in milliseconds. The last stdout line is one JSON object; its top-level ``model_step_ms``,
-``policy_step_ms`` and ``cmaes_generation_ms`` are CPU medians of the fastest compile setting measured.
+Every variant (eager, compiled) is measured in the same process, interleaved in blocks, after a warm-up. Per-step
+medians over the blocks, CPU (thread time) and wall, in milliseconds. The last stdout line is one JSON object:
+``model_step_ms``, ``policy_step_ms`` (compiled; eager with ``--compile false``), ``eager_policy_step_ms``,
+``cmaes_generation_ms`` (CPU medians), ``cold_compile_s``, ``warm_compile_s`` and the sizes.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import resource
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from collections.abc import Callable
 from typing import Any
@@ -36,7 +46,8 @@ import torch
 
 
 def build_agent(args: argparse.Namespace):
-    """A Deep PILCO agent on a synthetic task of the given sizes, with 3 episodes of random data."""
+    """A Deep PILCO agent on a synthetic task of the given sizes, with enough episodes of random data for one
+    minibatch of ``args.batch`` rows (and at least 3)."""
     from sim2real.agents.pilco.agent import PilcoAgent
     from sim2real.agents.pilco.params import PilcoParams
     from sim2real.agents.pilco.task import PilcoTask
@@ -67,10 +78,10 @@ def build_agent(args: argparse.Namespace):
     agent = PilcoAgent(params=params, task=task, seed=0)
     rng = np.random.default_rng(0)
     a_matrix = np.eye(dims) + 0.05 * rng.normal(size=(dims, dims))
-    for _ in range(3):
+    for _ in range(max(3, math.ceil(args.batch / (args.horizon + 1)))):
         obs = rng.normal(size=dims).astype(np.float32)
         for _ in range(args.horizon + 1):
-            action = agent.task.action_space.sample() if args.discrete else rng.uniform(-1, 1, args.action_dims)
+            action = int(rng.integers(args.discrete)) if args.discrete else rng.uniform(-1, 1, args.action_dims)
             nxt = (a_matrix @ obs + 0.1 * np.resize(action, dims) + 0.01 * rng.normal(size=dims)).astype(np.float32)
             agent.observe(obs, action, 0.0, nxt, False, False)
             obs = nxt
@@ -133,6 +144,44 @@ def median_ms(times: list[tuple[float, float]], which: int) -> float:
     return round(statistics.median(t[which] for t in times), 3)
 
 
+def _children_cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def compile_child(args: argparse.Namespace, cache: str) -> None:
+    """In a fresh process: compile the policy step's graphs into ``cache``; print this process's CPU s when the
+    compile began, the compile's wall s and what the cache held (one JSON line)."""
+    from sim2real.agents.pilco.compiled import RolloutRunner
+    from sim2real.core.clocks import process_cpu_s
+
+    torch.set_num_threads(args.workers)
+    torch.set_flush_denormal(True)
+    agent = build_agent(args)
+    runner = RolloutRunner(mode="true", cache_dir=cache, steps_per_episode=0)
+    problem, noise = agent.rollout_problem(), agent.draw_noise()
+    before = process_cpu_s()
+    prepared = runner.prepare(problem, [agent.policy.population()], noise, grad=True)
+    print(json.dumps({"cpu_before_s": before, "wall_s": prepared.compile_s, "cache": prepared.compile_cache}))
+
+
+def measure_compile(argv: list[str], cache: str) -> dict[str, Any]:
+    """Cold (fresh cache) then warm (the same cache) compiles of the policy step, each in a fresh process."""
+    out: dict[str, Any] = {}
+    for kind in ("cold", "warm"):
+        cpu = _children_cpu_s()
+        child = subprocess.run(
+            [sys.executable, __file__, *argv, "--compile-child", cache], capture_output=True, text=True, timeout=1800
+        )
+        if child.returncode != 0:
+            raise RuntimeError(f"the {kind} compile failed: {child.stderr[-2000:]}")
+        report = json.loads(child.stdout.strip().splitlines()[-1])
+        out[f"{kind}_compile_s"] = round(_children_cpu_s() - cpu - report["cpu_before_s"], 2)  # CPU s
+        out[f"{kind}_compile_wall_s"] = round(report["wall_s"], 2)
+        out[f"{kind}_cache"] = report["cache"]
+    return out
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--state-dims", type=int, default=4)
@@ -156,7 +205,10 @@ def main(argv: list[str] | None = None) -> None:
         metavar="N",
         help="also time one CMA-ES population's scoring on 1 thread, N threads and N processes (wall ms)",
     )
+    parser.add_argument("--compile-child", metavar="CACHE", help=argparse.SUPPRESS)  # the compile's own process
     args = parser.parse_args(argv)
+    if args.compile_child:
+        return compile_child(args, args.compile_child)
 
     import cma
 
@@ -175,9 +227,9 @@ def main(argv: list[str] | None = None) -> None:
     modes = {"both": ["false", "true"], "true": ["true"], "false": ["false"]}[args.compile]
     if "true" in modes and not compiler_available():
         modes.remove("true")
-    runners = {
-        mode: RolloutRunner(mode=mode, cache_dir="outputs/torch_compile_cache", steps_per_episode=0) for mode in modes
-    }
+    cache = tempfile.TemporaryDirectory(prefix="bench_pilco_steps_cache_")
+    compile_costs = measure_compile(sys.argv[1:] if argv is None else argv, cache.name) if "true" in modes else {}
+    runners = {mode: RolloutRunner(mode=mode, cache_dir=cache.name, steps_per_episode=0) for mode in modes}
     es = cma.CMAEvolutionStrategy(agent.policy.flat().double().numpy(), 0.5, cmaes_options(
         popsize=popsize, bound=5.0, n_parameters=n_params, rng=np.random.default_rng(0)
     ))  # fmt: skip
@@ -223,11 +275,15 @@ def main(argv: list[str] | None = None) -> None:
         for name, fn in variants.items():
             times[name].append(per_step(fn, args.steps))
     medians = {name: {"cpu_ms": median_ms(ts, 0), "wall_ms": median_ms(ts, 1)} for name, ts in times.items()}
+    cache.cleanup()
     best = "true" if "true" in modes else "false"
     result = {
         "model_step_ms": medians["model"]["cpu_ms"],
         "policy_step_ms": medians[f"policy_{best}"]["cpu_ms"],
+        "eager_policy_step_ms": medians["policy_false"]["cpu_ms"] if "false" in modes else None,
         "cmaes_generation_ms": medians[f"cmaes_{best}"]["cpu_ms"],
+        "cold_compile_s": compile_costs.get("cold_compile_s"),
+        "warm_compile_s": compile_costs.get("warm_compile_wall_s"),
         "compiled": best == "true",
         "sizes": {
             "state_dims": args.state_dims,
@@ -244,6 +300,7 @@ def main(argv: list[str] | None = None) -> None:
         },
         "medians": medians,
         "first_call_s": compile_s,
+        "compile": compile_costs,
         "steps_per_block": args.steps,
         "blocks": args.blocks,
     }
