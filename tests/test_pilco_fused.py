@@ -63,14 +63,14 @@ def test_eager_and_compiled_rollouts_agree_with_box_actions_and_moment_matching(
     from sim2real.agents.pilco.compiled import RolloutRunner
     from sim2real.agents.pilco.params import PilcoParams
     from sim2real.agents.pilco.rollout import expected_return
-    from sim2real.agents.pilco.task import PilcoTask
-    from sim2real.envs.model_task import ModelTask
+    from sim2real.agents.pilco.spec import PilcoSpec
+    from sim2real.envs.task_model import TaskModel
 
     def reward(state, action, next_state, class_probs):
         return torch.exp(-0.5 * (next_state**2).sum(-1)) - 0.01 * action[..., 0] ** 2
 
     space = gym.spaces.Box(-np.inf, np.inf, (3,), np.float32)
-    task = PilcoTask(space, gym.spaces.Box(-1.0, 1.0, (1,), np.float32), ModelTask(reward=reward, episode_length=5))
+    task = PilcoSpec(space, gym.spaces.Box(-1.0, 1.0, (1,), np.float32), TaskModel(reward=reward, episode_length=5))
     params = PilcoParams(
         hidden=[16, 16], policy_hidden=[8], particles=6, horizon=4, random_episodes=1, compile="false",
         model_iterations=5, policy_iterations=2,

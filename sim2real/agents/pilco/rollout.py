@@ -26,7 +26,7 @@ from sim2real.agents.pilco.fused import moment_match_resample
 from sim2real.agents.pilco.model import DropoutDynamics, FrozenDynamics
 from sim2real.agents.pilco.novelty import NoveltyPrior
 from sim2real.agents.pilco.policy import Layer, PolicyHead, fold_input, layers_forward, population_layers
-from sim2real.envs.model_task import FeasibleFn, RewardFn, TerminationFn
+from sim2real.envs.task_model import FeasibleFn, RewardFn, TerminationFn
 
 
 @dataclass
