@@ -6,6 +6,8 @@ Usage::
     taskset -c 0 .venv/bin/python scripts/bench_pilco_steps.py                 # the peer's sizes (below)
     taskset -c 0 .venv/bin/python scripts/bench_pilco_steps.py --compile false --particles 20 --horizon 10
     .venv/bin/python scripts/bench_pilco_steps.py --workers 2 --popsize 32     # CMA-ES on two threads
+    taskset -c 0 .venv/bin/python scripts/bench_pilco_steps.py --compile true --no-cmaes --max-segment 24
+    taskset -c 0 .venv/bin/python scripts/bench_pilco_steps.py --compile true --cpp-wrapper false  # Python wrapper
     taskset -c 0,1 .venv/bin/python scripts/bench_pilco_steps.py --compile false --compare-parallel 2  # or processes
 
 Defaults are the sizes of a public PyTorch Deep PILCO at its defaults (BrunoKM/deep-pilco-torch): 4 continuous
@@ -182,7 +184,25 @@ def measure_compile(argv: list[str], cache: str) -> dict[str, Any]:
     return out
 
 
-def main(argv: list[str] | None = None) -> None:
+def positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def apply_compile_settings(args: argparse.Namespace) -> None:
+    """``--max-segment`` and ``--cpp-wrapper``: the compile's settings for this process (and its compile child)."""
+    from sim2real.agents.pilco import compiled, rollout
+
+    if args.max_segment is not None:
+        rollout.MAX_SEGMENT_STEPS = args.max_segment
+    if args.cpp_wrapper is not None:
+        compiled.INDUCTOR_OPTIONS["cpp_wrapper"] = args.cpp_wrapper == "true"
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    """The command line, checked: a bad number exits 2 with its reason."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--state-dims", type=int, default=4)
     parser.add_argument("--action-dims", type=int, default=1, help="box action dims")
@@ -205,15 +225,38 @@ def main(argv: list[str] | None = None) -> None:
         metavar="N",
         help="also time one CMA-ES population's scoring on 1 thread, N threads and N processes (wall ms)",
     )
+    parser.add_argument(
+        "--max-segment", type=positive_int, default=None, metavar="N",
+        help="the most rollout steps in one compiled graph (default: the rollout's own, MAX_SEGMENT_STEPS)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--cpp-wrapper", choices=["true", "false"], default=None,
+        help="inductor's C++ wrapper around the kernels (default: compiled.INDUCTOR_OPTIONS)",
+    )  # fmt: skip
+    parser.add_argument("--cmaes", action=argparse.BooleanOptionalAction, default=True, help="time a CMA-ES generation")
     parser.add_argument("--compile-child", metavar="CACHE", help=argparse.SUPPRESS)  # the compile's own process
     args = parser.parse_args(argv)
+    for name in ("state_dims", "action_dims", "batch", "particles", "horizon", "workers", "steps", "blocks"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name.replace('_', '-')} must be at least 1, got {getattr(args, name)}")
+    if args.discrete < 0 or args.discrete == 1 or args.compare_parallel < 0 or (args.popsize or 2) < 2:
+        parser.error("--discrete is 0 (a box) or >= 2, --compare-parallel >= 0, --popsize >= 2")
+    if not 0.0 <= args.dropout < 1.0:
+        parser.error(f"--dropout must be in [0, 1), got {args.dropout}")
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    apply_compile_settings(args)
     if args.compile_child:
         return compile_child(args, args.compile_child)
 
     import cma
 
-    from sim2real.agents.pilco.compiled import RolloutRunner, compiler_available
+    from sim2real.agents.pilco.compiled import INDUCTOR_OPTIONS, RolloutRunner, compiler_available
     from sim2real.agents.pilco.model import model_step
+    from sim2real.agents.pilco.rollout import segment_length
     from sim2real.agents.pilco.search import cmaes_options, default_popsize, gradient_step, score_candidates
 
     torch.set_num_threads(args.workers)
@@ -263,7 +306,8 @@ def main(argv: list[str] | None = None) -> None:
     variants: dict[str, Callable[[], Any]] = {"model": model}
     for mode, runner in runners.items():
         variants[f"policy_{mode}"] = policy(runner)
-        variants[f"cmaes_{mode}"] = generation(runner)
+        if args.cmaes:
+            variants[f"cmaes_{mode}"] = generation(runner)
     compile_s = {}
     for name, fn in variants.items():  # warm-up: compiles happen here
         start = time.perf_counter()
@@ -281,7 +325,7 @@ def main(argv: list[str] | None = None) -> None:
         "model_step_ms": medians["model"]["cpu_ms"],
         "policy_step_ms": medians[f"policy_{best}"]["cpu_ms"],
         "eager_policy_step_ms": medians["policy_false"]["cpu_ms"] if "false" in modes else None,
-        "cmaes_generation_ms": medians[f"cmaes_{best}"]["cpu_ms"],
+        "cmaes_generation_ms": medians[f"cmaes_{best}"]["cpu_ms"] if args.cmaes else None,
         "cold_compile_s": compile_costs.get("cold_compile_s"),
         "warm_compile_s": compile_costs.get("warm_compile_wall_s"),
         "compiled": best == "true",
@@ -297,6 +341,8 @@ def main(argv: list[str] | None = None) -> None:
             "horizon": args.horizon,
             "popsize": popsize,
             "workers": args.workers,
+            "segment_steps": segment_length(args.horizon),
+            "cpp_wrapper": INDUCTOR_OPTIONS["cpp_wrapper"],
         },
         "medians": medians,
         "first_call_s": compile_s,
