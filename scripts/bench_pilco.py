@@ -13,8 +13,8 @@ episode = wall seconds inside ``act`` + ``end_episode`` of a learning episode (t
 episode = CPU seconds of the process in ``end_episode`` (own loop only; every thread of the process counts, so
 ``workers=2`` shows its real cost). Per case and over all runs. A compile (``algo.compile``) happens before the
 first episode, in the agent's ``prepare()`` as in ``sim2real-train``, and shows in ``compile_s``, not in the
-medians. The last stdout line is one JSON
-object.
+medians; ``first_learning_over_median`` is, per run, the first learning episode's compute over the median of the
+later ones. The last stdout line is one JSON object.
 """
 
 from __future__ import annotations
@@ -129,6 +129,13 @@ def _job(args: tuple) -> dict[str, Any]:
         return {"case": rest[0], "seed": rest[2], "error": repr(err), "nan": True}
 
 
+def first_over_median(compute: list[float]) -> float | None:
+    """The first learning episode's compute over the median of the later ones (None with fewer than 2)."""
+    if len(compute) < 2 or statistics.median(compute[1:]) <= 0:
+        return None
+    return round(compute[0] / statistics.median(compute[1:]), 2)
+
+
 def summarise(results: list[dict[str, Any]], cases: list[str]) -> dict[str, Any]:
     summary: dict[str, Any] = {}
     all_compute, all_cpu = [], []
@@ -149,6 +156,7 @@ def summarise(results: list[dict[str, Any]], cases: list[str]) -> dict[str, Any]
             "compute_s_per_episode_median": statistics.median(compute) if compute else None,
             "cpu_s_per_episode_median": statistics.median(cpu) if cpu else None,
             "compile_s": [r.get("compile_s") for r in runs],
+            "first_learning_over_median": [first_over_median(r["compute_s"]) for r in runs],
         }
     summary["compute_s_per_episode_median"] = statistics.median(all_compute) if all_compute else None
     summary["cpu_s_per_episode_median"] = statistics.median(all_cpu) if all_cpu else None  # end_episode only
@@ -170,6 +178,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--set", action="append", default=[], help="algo override key=value (repeatable)")
     parser.add_argument("--verbose", action="store_true", help="print every run's result")
     args = parser.parse_args(argv)
+    for name, least in (("seeds", 1), ("first_seed", 0), ("episodes", 1), ("tests", 0), ("jobs", 1)):
+        if getattr(args, name) < least:
+            parser.error(f"--{name.replace('_', '-')} must be at least {least}, got {getattr(args, name)}")
     overrides = parse_overrides(args.set)
     cases = args.cases.split(",")
     jobs = [
