@@ -43,8 +43,9 @@ log = logging.getLogger(__name__)
 #: (8,700) compile, the smoke-test settings (50-240 per episode) stay eager
 AUTO_MIN_STEPS_PER_EPISODE = 500
 
-#: what a cold compile of the arena's default rollout costs on one core, CPU s (the announcement quotes it)
-COLD_COMPILE_CPU_S = 30
+#: what a cold compile of the arena's default rollout costs on one core, CPU s (the announcement quotes it;
+#: measured 34.7 and 40.3 s on a shared 2-core machine, ``make warm`` into an empty cache)
+COLD_COMPILE_CPU_S = 35
 #: torch.compile's backend: ``inductor`` generates C++ kernels; ``aot_eager`` traces the same graphs (forward and
 #: backward) without generating code, in seconds (what the tests use where the compiler itself is not the point)
 DEFAULT_BACKEND = "inductor"
