@@ -22,7 +22,7 @@ from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from sim2real.envs.gym_task import run_labels
-from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS
+from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, GROUND_TRUTH_COLUMNS, STEP_COLUMNS
 from sim2real.experiment.runformat.layout import CONFIG_YAML, EPISODES_CSV, HYDRA_DIR, OVERRIDES_YAML, STEPS_CSV
 from sim2real.experiment.runformat.tables import TableError, read_table
 
@@ -82,10 +82,12 @@ class Run:
         return float(values.iloc[0]) if len(values) else None
 
 
-def read_csv_table(path: Path, columns: tuple[str, ...], numeric: tuple[str, ...], warn: list[str]) -> pd.DataFrame:
+def read_csv_table(
+    path: Path, columns: tuple[str, ...], numeric: tuple[str, ...], warn: list[str], optional: tuple[str, ...] = ()
+) -> pd.DataFrame:
     """:func:`sim2real.experiment.runformat.tables.read_table`, with an unreadable file as :class:`RunSkipped`."""
     try:
-        return read_table(path, columns, numeric, warn)
+        return read_table(path, columns, numeric, warn, optional)
     except TableError as err:
         raise RunSkipped(str(err)) from err
 
@@ -138,7 +140,7 @@ def load_run(path: Path, warn: list[str]) -> Run:
     episodes_file = path / EPISODES_CSV
     if not episodes_file.exists():
         raise RunSkipped(f"{episodes_file}: missing (the run has not finished an episode)")
-    episodes = read_csv_table(episodes_file, EPISODE_COLUMNS, EPISODE_NUMERIC, warn)
+    episodes = read_csv_table(episodes_file, EPISODE_COLUMNS, EPISODE_NUMERIC, warn, GROUND_TRUTH_COLUMNS)
     episodes = _drop_duplicates(episodes, EPISODE_KEY, episodes_file, warn)
     if _is_arena_run(config):
         episodes = _drop_impossible_rewards(episodes, episodes_file, warn)

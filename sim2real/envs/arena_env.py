@@ -16,6 +16,7 @@ from sim2real.envs.oracle import (
     expected_reward_map,
     solve_expected,
     solve_field,
+    solve_field_truth,
     solve_visibility,
     visibility_map,
 )
@@ -51,7 +52,8 @@ class ArenaEnv(gym.Env[np.ndarray, int]):
 
     ## Info
     ``est_x``, ``est_y``, ``detected`` (observation indices 0, 1 and N_E, for the runner's steps.csv), ``true_x``,
-    ``true_y`` (ground truth, NaN on a real robot), ``true_visible`` (-1 when unknown), ``robot_s``
+    ``true_y`` (ground truth, NaN on a real robot), ``true_visible`` (-1 when unknown), ``true_reward`` (after a
+    move: the reward ground truth gives, 1.0 when ``true_visible`` equals the target; NaN when unknown), ``robot_s``
     (robot-clock seconds of the iteration), ``exec_s`` (= robot_s / real_time_factor, or measured), ``reached``,
     ``message``, ``outcome`` (why: reached, blocked, off_field, refused, nav_failed, aborted, timeout,
     disconnected; :data:`sim2real.robots.base.Outcome`), ``cell`` (row, col of the commanded cell).
@@ -140,6 +142,14 @@ class ArenaEnv(gym.Env[np.ndarray, int]):
         cells = field.nav_grid.free_cells()
         return solve_expected(self.world, field.nav_grid, expected_reward_map(self.world, probe, cells, scans_per_cell))
 
+    def true_optimum(self) -> OracleResult:
+        """The best episodic reward by ground truth on the backend's field (simulators with a ``field`` only):
+        noise-free, the truly visible count instead of the detector's (:func:`.oracle.solve_field_truth`)."""
+        field = getattr(self.backend, "field", None)
+        if field is None:
+            raise TypeError(f"{type(self.backend).__name__} has no simulated field")
+        return solve_field_truth(self.world, field, self.detection_params.min_points)
+
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         self._t = 0
@@ -163,6 +173,8 @@ class ArenaEnv(gym.Env[np.ndarray, int]):
         self._t += 1
         obs, n_detected, info = self._observe(outcome)
         reward = float(n_detected == self.target)
+        known = info["true_visible"] >= 0
+        info["true_reward"] = float(info["true_visible"] == self.target) if known else float("nan")
         return obs, reward, False, self._t >= self.episode_length, info
 
     def close(self) -> None:

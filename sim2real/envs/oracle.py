@@ -118,6 +118,27 @@ def solve_field(world: World, field: Field, lidar: LidarSpec, detection: Detecti
     return optimal_episode(field.nav_grid, reward, start, world.case.episode_length)
 
 
+def field_visibility_map(world: World, field: Field, min_points: int = 3) -> np.ndarray:
+    """Ground truth on a field: enemies hit by at least ``min_points`` noise-free beams of the true LiDAR from
+    where the robot really stops in each cell (its centre minus the fixed localisation error), in the field's true
+    scene (n_rows, n_cols); -1 where the robot cannot stand."""
+    counts = np.full(world.grid.shape, -1, dtype=int)
+    e = field.localisation
+    for cell in field.nav_grid.free_cells():
+        x, y = world.grid.centre(cell)
+        _, hits = simulate_scan(field.lidar, Pose2D(x - e.dx, y - e.dy, -e.dyaw), field.scene, rng=None)
+        counts[cell] = visible_enemies(hits, field.n_static, len(field.enemies), min_points)
+    return counts
+
+
+def solve_field_truth(world: World, field: Field, min_points: int = 3) -> OracleResult:
+    """The best possible episode on a field by ground truth: a reward wherever the truly visible count equals the
+    target (:func:`field_visibility_map`), the moves the field allows. With no gap: :func:`solve_case`."""
+    reward = (field_visibility_map(world, field, min_points) == world.case.target).astype(float)
+    start = world.grid.cell_of(*world.case.start)
+    return optimal_episode(field.nav_grid, reward, start, world.case.episode_length)
+
+
 def expected_reward_map(
     world: World, probe: Callable[[Cell], bool], cells: list[Cell], scans_per_cell: int
 ) -> np.ndarray:

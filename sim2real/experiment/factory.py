@@ -349,7 +349,8 @@ def _take_over_source_agent(transfer: TransferSection, cfg: DictConfig, agent: A
 def write_field_record(env: gym.Env, run_dir: Path) -> None:
     """``<run dir>/field.json`` for a simulated backend: its gap, the drawn field, the noise-free optimum
     (``optimal_reward``, as in episodes.csv), the nominal arena's, and the best *expected* episodic reward under
-    the backend's noise (``expected_optimum``; what the transfer figure measures reaching). Real robots: none."""
+    the backend's noise (``expected_optimum``; what the transfer figure measures reaching), and the noise-free
+    optimum by ground truth (``true_optimum``: the truly visible count, not the detector's). Real robots: none."""
     arena_env = env.unwrapped
     field = getattr(getattr(arena_env, "backend", None), "field", None)
     if field is None or not isinstance(arena_env, ArenaEnv):
@@ -363,6 +364,7 @@ def write_field_record(env: gym.Env, run_dir: Path) -> None:
         "nominal_optimal_reward": arena_env.nominal_oracle.reward,
         "expected_optimum": round(expected.reward, 4),
         "expected_optimum_path": [list(cell) for cell in expected.path],
+        "true_optimum": arena_env.true_optimum().reward,
         "field": field.record(),
     }
     text = json.dumps(record, indent=1)

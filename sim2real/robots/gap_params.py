@@ -1,7 +1,8 @@
 """Settings of the reality gap between the nominal arena and a simulated field (``backend.gap``).
 
-Presets: ``conf/gap/{none,mild,strong}.yaml`` (``sim2real-train backend=twin gap=strong``); every value is
-overridable as ``backend.gap.<key>=...``. Standard deviations ("std") are of values drawn **once** from
+Presets: ``conf/gap/{none,mild,strong}.yaml`` (``sim2real-train backend=twin gap=strong``) and one family of the
+gap at a time, ``conf/gap/strong_{map,sensing,localisation,navigation}.yaml`` (:data:`GAP_FAMILIES`); every value
+is overridable as ``backend.gap.<key>=...``. Standard deviations ("std") are of values drawn **once** from
 ``seed`` and then fixed for the whole run, as on a real field; rates and probabilities act per scan, beam or move.
 The detector, the grid and the agents keep the nominal arena; only the simulated world differs
 (:mod:`sim2real.robots.gap`). A light module (no heavy imports): the config schema reads it.
@@ -16,6 +17,22 @@ from sim2real.core.checks import at_least, non_negative, pair, require
 
 #: Fields that do not make a gap (labels, the seed, settings that only matter once something else is non-zero).
 _NOT_A_GAP = frozenset({"name", "seed", "extra_box_size_m", "clutter_beams", "map_offset"})
+
+#: The families of the gap: each field that makes a gap belongs to exactly one. The presets
+#: ``conf/gap/strong_<family>.yaml`` apply one family at the strong preset's magnitudes and leave the others zero.
+GAP_FAMILIES: dict[str, tuple[str, ...]] = {
+    # the map (and the case) is wrong: obstacles moved, turned, missing or unknown, the field's scale, enemies moved
+    "map": (
+        "obstacle_shift_m", "obstacle_rotation_deg", "field_scale", "extra_boxes", "missing_obstacles", "map_yaml",
+        "enemy_shift_m", "enemy_rotation_deg",
+    ),
+    # the LiDAR: its mount, a range offset, noise, dropout and clutter
+    "sensing": ("lidar_offset_m", "lidar_yaw_deg", "range_bias_m", "range_noise", "dropout", "clutter_rate"),
+    # where the robot believes it is: a fixed bias and a drift per move
+    "localisation": ("localisation_bias_m", "localisation_yaw_bias_deg", "localisation_drift_m"),
+    # the navigation stack: failed moves, speed and the spread of planning and travel times
+    "navigation": ("nav_failure_prob", "speed_error", "planning_spread", "travel_spread"),
+}  # fmt: skip
 
 
 @dataclass

@@ -17,7 +17,7 @@ import yaml
 
 from sim2real.experiment.config.presets import build_params, preset
 from sim2real.experiment.factory import build_world
-from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS, episode_row
+from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS, GroundTruth, episode_row
 from sim2real.experiment.runformat.layout import RunDir
 from sim2real.experiment.runformat.tables import CsvTable
 from sim2real.sensing.lidar import LidarSpec
@@ -39,6 +39,9 @@ class FakeRunSpec:
         transfer_mode, transfer_source: ``cfg.transfer`` (a fine-tune or zero-shot run and its source run dir,
             also written to ``transfer.json``).
         expected_optimum: written to ``field.json`` when given (the field's expected optimum).
+        true_optimum: written to ``field.json`` beside it when given (the field's optimum by ground truth).
+        false_pos_prob: chance that an iteration the detector rewards is not rewarded by ground truth (its
+            ``true_visible`` is one more than the target): the ground-truth columns fall below ``reward``.
     """
 
     algo: str = "dqn"
@@ -57,6 +60,8 @@ class FakeRunSpec:
     transfer_mode: str = "none"
     transfer_source: str | None = None
     expected_optimum: float | None = None
+    true_optimum: float | None = None
+    false_pos_prob: float = 0.0
 
 
 def fake_config(spec: FakeRunSpec) -> dict:
@@ -112,17 +117,20 @@ def write_fake_run(run_dir: Path, spec: FakeRunSpec) -> Path:
     for phase, index in phases:
         progress = 1.0 / (1.0 + np.exp(-(index - spec.learn_at) / 2.0)) if phase == "train" else 1.0
         actions = _episode_actions(rng, oracle.actions, optimal=phase == "test" and spec.optimal_test)
-        rows = _steps_of(world, visible, actions, phase, index, rtf, rng)
+        rows = _steps_of(world, visible, actions, phase, index, rtf, rng, spec.false_pos_prob)
         reward = float(np.clip(np.round(oracle.reward * progress + rng.normal(0, 1.0)), 0, oracle.reward))
+        false_pos = int(rng.binomial(int(reward), spec.false_pos_prob)) if spec.false_pos_prob else 0
         if phase == "test":
             reward = float(sum(r["reward"] for r in rows))
+            false_pos = sum(int(r["reward"] == 1 and r["true_visible"] != world.case.target) for r in rows)
         exec_s = float(sum(r["exec_s"] for r in rows))
         compute_s = spec.compute_s * (1 + 0.1 * rng.random()) if phase == "train" else 0.01
         wall += compute_s + exec_s  # as the runner's: test episodes keep counting
         labels = {"algo": spec.algo, "case": spec.case, "backend": spec.backend, "seed": spec.seed}
         episodes.append(
             episode_row(
-                episode=index, phase=phase, reward=reward, optimal_reward=oracle.reward, n_iterations=len(rows),
+                episode=index, phase=phase, reward=reward, truth=GroundTruth(int(reward) - false_pos, false_pos, 0),
+                optimal_reward=oracle.reward, n_iterations=len(rows),
                 failed_moves=sum(r["outcome"] != "reached" for r in rows), compute_s=compute_s, exec_s=exec_s,
                 reset_s=5.0, wall_s=wall, labels=labels,
             )
@@ -132,13 +140,17 @@ def write_fake_run(run_dir: Path, spec: FakeRunSpec) -> Path:
     _write_table(paths.steps_csv, STEP_COLUMNS, steps)
     if spec.expected_optimum is not None:
         record = {"gap": spec.gap, "optimal_reward": oracle.reward, "expected_optimum": spec.expected_optimum}
+        if spec.true_optimum is not None:
+            record["true_optimum"] = spec.true_optimum
         paths.field_record.write_text(json.dumps(record))
     if spec.transfer_mode != "none":
         paths.transfer_record.write_text(json.dumps({"mode": spec.transfer_mode, "source_run": spec.transfer_source}))
     return run_dir
 
 
-def _steps_of(world, visible, actions, phase: str, episode: int, rtf: float, rng: np.random.Generator) -> list[dict]:
+def _steps_of(
+    world, visible, actions, phase: str, episode: int, rtf: float, rng: np.random.Generator, false_pos_prob: float
+) -> list[dict]:
     cell = world.grid.cell_of(*world.case.start)
     rows = []
     for t, action in enumerate(actions):
@@ -148,10 +160,11 @@ def _steps_of(world, visible, actions, phase: str, episode: int, rtf: float, rng
         x, y = world.grid.centre(cell)
         seen = int(visible[cell])
         est_x, est_y = x + rng.normal(0, 0.03), y + rng.normal(0, 0.03)
+        fooled = seen == world.case.target and false_pos_prob > 0 and rng.random() < false_pos_prob
         rows.append(
             dict(
                 episode=episode, phase=phase, t=t, action=action, est_x=est_x, est_y=est_y, true_x=x, true_y=y,
-                detected=seen, true_visible=seen, reward=float(seen == world.case.target),
+                detected=seen, true_visible=seen + int(fooled), reward=float(seen == world.case.target),
                 reached=int(outcome == "reached"), outcome=outcome, exec_s=10.0 / rtf,
             )
         )  # fmt: skip

@@ -6,9 +6,11 @@ from pathlib import Path
 
 import yaml
 
-from sim2real.experiment.runformat.columns import EPISODE_COLUMNS
+from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, GROUND_TRUTH_COLUMNS
 
-HEADER = ",".join(EPISODE_COLUMNS)
+#: the header of a run written before the ground-truth columns existed: the plots read such runs too (ground truth
+#: unknown), so the hand-written lines below stay short
+HEADER = ",".join(c for c in EPISODE_COLUMNS if c not in GROUND_TRUTH_COLUMNS)
 
 
 def episode_line(episode: int, reward: float, phase: str = "train", algo: str = "dqn", seed: int = 0) -> str:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -17,7 +18,10 @@ import numpy as np
 EPISODE_COLUMNS: tuple[str, ...] = (
     "episode",  # 0-based index within its phase
     "phase",  # train | test
-    "reward",  # episodic reward: sum of the iteration rewards
+    "reward",  # episodic reward: sum of the iteration rewards (the detector's count equals the target)
+    "true_reward",  # iterations whose ground-truth visible count equals the target (empty without ground truth)
+    "false_pos",  # iterations rewarded by the detector but not by ground truth (empty without ground truth)
+    "false_neg",  # iterations rewarded by ground truth but not by the detector (empty without ground truth)
     "optimal_reward",  # the oracle's optimum for this case (noise-free simulator)
     "n_iterations",  # iterations in the episode
     "failed_moves",  # iterations whose move did not reach its goal (steps.csv outcome other than reached)
@@ -30,6 +34,10 @@ EPISODE_COLUMNS: tuple[str, ...] = (
     "backend",
     "seed",
 )
+
+#: The ground-truth columns of episodes.csv: empty on a real robot and on tasks without ground truth. A run
+#: written before they existed lacks them; readers fill them as unknown and resume keeps the file's own header.
+GROUND_TRUTH_COLUMNS: tuple[str, ...] = ("true_reward", "false_pos", "false_neg")
 
 #: steps.csv: one row per iteration.
 STEP_COLUMNS: tuple[str, ...] = (
@@ -50,11 +58,33 @@ STEP_COLUMNS: tuple[str, ...] = (
 )
 
 
+@dataclass
+class GroundTruth:
+    """An episode's reward by ground truth and the detector's confusion against it, in iterations.
+
+    Attributes:
+        reward: iterations whose ground-truth visible count equals the target.
+        false_pos: iterations the detector rewarded and ground truth did not.
+        false_neg: iterations ground truth rewarded and the detector did not.
+    """
+
+    reward: int = 0
+    false_pos: int = 0
+    false_neg: int = 0
+
+    def add(self, *, detector: float, truth: float) -> None:
+        """Count one iteration: its reward by the detector and by ground truth (each 0 or 1)."""
+        self.reward += int(truth > 0)
+        self.false_pos += int(detector > 0 and not truth > 0)
+        self.false_neg += int(truth > 0 and not detector > 0)
+
+
 def episode_row(
     *,
     episode: int,
     phase: str,
     reward: float,
+    truth: GroundTruth | None,
     optimal_reward: float,
     n_iterations: int,
     failed_moves: int,
@@ -64,11 +94,15 @@ def episode_row(
     wall_s: float,
     labels: Mapping[str, Any],
 ) -> dict[str, Any]:
-    """One episodes.csv row; ``labels`` gives the ``algo``, ``case``, ``backend`` and ``seed`` columns (seconds)."""
+    """One episodes.csv row; ``labels`` gives the ``algo``, ``case``, ``backend`` and ``seed`` columns (seconds);
+    ``truth`` None leaves the ground-truth columns empty."""
     return {
         "episode": episode,
         "phase": phase,
         "reward": reward,
+        "true_reward": None if truth is None else truth.reward,
+        "false_pos": None if truth is None else truth.false_pos,
+        "false_neg": None if truth is None else truth.false_neg,
         "optimal_reward": optimal_reward,
         "n_iterations": n_iterations,
         "failed_moves": failed_moves,

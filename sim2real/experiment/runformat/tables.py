@@ -49,9 +49,13 @@ class CsvTable(_AppendedFile):
         columns: the header, in order; every row must have exactly these keys.
         resume_bytes: None to start a new file; else keep the first ``resume_bytes`` bytes (a checkpointed size:
             header plus whole rows) and append after them, dropping any rows written after that checkpoint.
+        optional: columns a file written by an earlier version may lack; resuming such a file keeps its own
+            header and leaves them out of the rows appended (see :func:`resumable_columns`).
     """
 
-    def __init__(self, path: Path, columns: Sequence[str], resume_bytes: int | None = None) -> None:
+    def __init__(
+        self, path: Path, columns: Sequence[str], resume_bytes: int | None = None, optional: Sequence[str] = ()
+    ) -> None:
         self.path = Path(path)
         self.columns = tuple(columns)
         if resume_bytes is None:
@@ -60,9 +64,11 @@ class CsvTable(_AppendedFile):
             self._writer.writeheader()
             self._file.flush()
         else:
+            self.columns = resumable_columns(self.path, columns, optional)
             truncate_file(self.path, resume_bytes)
             self._file = self.path.open("a", newline="", encoding="utf-8")
             self._writer = self._dict_writer()
+        self._left_out = frozenset(columns) - set(self.columns)
 
     def _dict_writer(self) -> csv.DictWriter:
         # lineterminator "\n": the csv module's default is "\r\n", which most tools show as a stray "\r"
@@ -73,8 +79,34 @@ class CsvTable(_AppendedFile):
         missing = set(self.columns) - set(row)
         if missing:
             raise KeyError(f"{self.path.name}: row lacks columns {sorted(missing)}")
-        self._writer.writerow({key: format_cell(value) for key, value in row.items()})
+        self._writer.writerow({key: format_cell(value) for key, value in row.items() if key not in self._left_out})
         self._file.flush()
+
+
+def header_of(path: Path) -> tuple[str, ...]:
+    """The column names in the first line of a CSV file (empty when the file is empty)."""
+    with path.open(encoding="utf-8", errors="replace", newline="") as file:
+        first = file.readline()
+    return tuple(name.strip() for name in next(csv.reader([first]), []))
+
+
+def resumable_columns(path: Path, columns: Sequence[str], optional: Sequence[str] = ()) -> tuple[str, ...]:
+    """The columns to go on appending to ``path`` with: its own header, which must be ``columns`` or ``columns``
+    without some of ``optional`` (a file written before those columns existed), in order.
+
+    Raises:
+        TableError: the header is something else; the message names the file and the difference.
+    """
+    header = header_of(path)
+    older = tuple(c for c in columns if c in header or c not in optional)
+    if header in (tuple(columns), older):
+        return header
+    missing = [c for c in columns if c not in header]
+    unknown = [c for c in header if c not in columns]
+    raise TableError(
+        f"{path}: its header is not this version's columns (missing {missing}, unknown {unknown}, or in another "
+        "order), so rows cannot be appended to it"
+    )
 
 
 def truncate_file(path: Path, size_bytes: int) -> None:
@@ -118,15 +150,19 @@ class TableError(ValueError):
 TEXT_COLUMNS = ("phase", "algo", "case", "backend", "outcome")
 
 
-def read_table(path: Path, columns: Sequence[str], numeric: Sequence[str], warn: list[str]) -> pd.DataFrame:
+def read_table(
+    path: Path, columns: Sequence[str], numeric: Sequence[str], warn: list[str], optional: Sequence[str] = ()
+) -> pd.DataFrame:
     """Read one of a run's CSV files, checked against its ``columns``.
 
     A last line without a newline (the run is still writing it) is dropped; rows whose ``numeric`` columns do not
     parse are dropped. Both add a note to ``warn``. The other non-text columns are parsed as numbers (NaN where
-    empty or not a number).
+    empty or not a number). Columns in ``optional`` that the file lacks (written by an earlier version) are added
+    as NaN.
 
     Raises:
-        TableError: the file is unreadable, empty, or its header is not exactly ``columns`` (in any order).
+        TableError: the file is unreadable, empty, or its header is not exactly ``columns`` (in any order; the
+            ``optional`` ones may be missing).
     """
     try:
         text = path.read_text(encoding="utf-8", errors="replace")
@@ -139,14 +175,18 @@ def read_table(path: Path, columns: Sequence[str], numeric: Sequence[str], warn:
         raise TableError(f"{path}: empty file")
     rows = list(csv.reader(io.StringIO(text)))
     header = [name.strip() for name in rows[0]]
-    missing = [c for c in columns if c not in header]
+    missing = [c for c in columns if c not in header and c not in optional]
     unknown = [c for c in header if c not in columns]
     if missing or unknown:
         raise TableError(f"{path}: columns do not match the schema (missing {missing}, unknown {unknown})")
     body = [row for row in rows[1:] if row]
     if ragged := [i + 2 for i, row in enumerate(body) if len(row) != len(header)]:
         raise TableError(f"{path}: not a readable CSV (line {ragged[0]} has a different number of fields)")
-    return _coerce_numbers(pd.DataFrame(body, columns=header), path, columns, numeric, warn)
+    table = pd.DataFrame(body, columns=header)
+    for name in columns:
+        if name not in table:
+            table[name] = ""
+    return _coerce_numbers(table[list(columns)], path, columns, numeric, warn)
 
 
 def _coerce_numbers(

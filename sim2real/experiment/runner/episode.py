@@ -11,10 +11,16 @@ Clocks (seconds):
 - ``reset_s``: bringing the robot back to the start: measured wall time of ``env.reset`` on a backend that
   measures time (a real robot), else the reset's modelled ``info["exec_s"]`` (simulators: 0, the modelled
   reset is free). Not part of ``exec_s`` or ``wall_s``.
+
+Ground truth: where the env reports ``info["true_reward"]`` (the arena on a simulator: 1.0 when the ground-truth
+visible count equals the target) for every iteration, the episode counts it and the detector's false positives
+and negatives against it (:class:`~sim2real.experiment.runformat.columns.GroundTruth`); otherwise (a real robot,
+a Gymnasium task) ``EpisodeResult.truth`` is None.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -25,7 +31,7 @@ import gymnasium as gym
 import numpy as np
 
 from sim2real.agents.base import Agent
-from sim2real.experiment.runformat.columns import step_row
+from sim2real.experiment.runformat.columns import GroundTruth, step_row
 
 
 @dataclass
@@ -39,7 +45,16 @@ class EpisodeResult:
     compute_cpu_s: float = 0.0
     exec_s: float = 0.0
     reset_s: float = 0.0
+    truth: GroundTruth | None = field(default_factory=GroundTruth)
     diagnostics: dict[str, float] = field(default_factory=dict)
+
+    def count_truth(self, detector_reward: float, info: dict[str, Any]) -> None:
+        """Add one iteration to ``truth``; an iteration without ground truth makes the whole episode's None."""
+        true_reward = info.get("true_reward")
+        if self.truth is None or true_reward is None or not math.isfinite(float(true_reward)):
+            self.truth = None
+            return
+        self.truth.add(detector=detector_reward, truth=float(true_reward))
 
 
 def env_action(env: gym.Env, action: Any) -> int | np.ndarray:
@@ -89,6 +104,7 @@ def run_episode(
         row = step_row(result.n_iterations, action, float(reward), info)
         result.exec_s += row["exec_s"]
         result.reward += float(reward)
+        result.count_truth(float(reward), info)
         result.failed_moves += 0 if row["reached"] else 1
         result.n_iterations += 1
         if on_step is not None:

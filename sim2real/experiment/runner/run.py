@@ -10,7 +10,8 @@ One process per run dir: :func:`run_training` holds the run dir's lock (:mod:`si
 for its whole life, and a fresh start refuses a run dir that already holds a run. Resuming checks everything before it
 changes anything: a checkpoint that cannot be read or belongs to another run, CSV files shorter than the
 checkpoint recorded, or finished rows without a checkpoint stop with :class:`CannotResume` and leave every file
-as it was.
+as it was. A run whose episodes.csv was written before the ground-truth columns (``true_reward``, ``false_pos``,
+``false_neg``) existed is resumed in its own format: its header is kept and the new columns are left out.
 """
 
 from __future__ import annotations
@@ -25,9 +26,16 @@ import gymnasium as gym
 
 from sim2real.agents.base import Agent
 from sim2real.experiment.runformat.checkpoint import CheckpointError, RunPosition, load_checkpoint, save_checkpoint
-from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, STEP_COLUMNS, episode_row
+from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, GROUND_TRUTH_COLUMNS, STEP_COLUMNS, episode_row
 from sim2real.experiment.runformat.layout import APPENDED_LOGS, DIAGNOSTICS_JSONL, RunDir
-from sim2real.experiment.runformat.tables import CsvTable, JsonLines, finished_rows, truncate_file
+from sim2real.experiment.runformat.tables import (
+    CsvTable,
+    JsonLines,
+    TableError,
+    finished_rows,
+    resumable_columns,
+    truncate_file,
+)
 from sim2real.experiment.runner.episode import run_episode
 from sim2real.experiment.runner.progress import Progress
 from sim2real.experiment.runner.rundir import hold_run_dir, recorded_run
@@ -122,7 +130,7 @@ def _open_files(run_dir: Path, position: RunPosition | None) -> RunFiles:
     sizes = (None, None, None) if position is None else _sizes(position)
     paths = RunDir(run_dir)
     return RunFiles(
-        CsvTable(paths.episodes_csv, EPISODE_COLUMNS, resume_bytes=sizes[0]),
+        CsvTable(paths.episodes_csv, EPISODE_COLUMNS, resume_bytes=sizes[0], optional=GROUND_TRUTH_COLUMNS),
         CsvTable(paths.steps_csv, STEP_COLUMNS, resume_bytes=sizes[1]),
         JsonLines(paths.diagnostics_jsonl, resume_bytes=sizes[2]),
     )
@@ -150,6 +158,22 @@ def _check_files(run_dir: Path, position: RunPosition) -> None:
                 f"{path} has {path.stat().st_size} bytes, but the checkpoint recorded {size}: rows are missing, so "
                 "the run cannot continue exactly. Nothing was changed"
             )
+    _check_headers(run_dir)
+
+
+def _check_headers(run_dir: Path) -> None:
+    """The CSV files must have this version's header; episodes.csv may lack the ground-truth columns (a run
+    started before they existed goes on without them, see the module docstring)."""
+    paths = RunDir(run_dir)
+    tables = ((paths.episodes_csv, EPISODE_COLUMNS, GROUND_TRUTH_COLUMNS), (paths.steps_csv, STEP_COLUMNS, ()))
+    for path, columns, optional in tables:
+        try:
+            header = resumable_columns(path, columns, optional)
+        except TableError as err:
+            raise CannotResume(f"{err}. Nothing was changed") from err
+        if left_out := [c for c in columns if c not in header]:
+            log.warning("%s was written before the columns %s existed: the resumed run goes on without them",
+                        path, ", ".join(left_out))  # fmt: skip
 
 
 def _restore(spec: RunSpec, env: gym.Env, agent: Agent, checkpoint: dict[str, Any]) -> None:
@@ -281,6 +305,7 @@ def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool) -> RunP
                     episode=episode,
                     phase=phase,
                     reward=result.reward,
+                    truth=result.truth,
                     optimal_reward=spec.optimal_reward,
                     n_iterations=result.n_iterations,
                     failed_moves=result.failed_moves,
