@@ -24,7 +24,7 @@ from sim2real.apps.plot import main
 
 FIGURE_FILES = [
     "curves_1v1.png", "curves_1v2.png", "lr_sweep.png", "test_rewards.png", "sim_vs_real.png", "trajectories.png",
-    "summary.csv", "summary.md",
+    "runs.csv", "summary.csv", "detection.csv", "summary.md",
 ]  # fmt: skip
 
 
@@ -121,7 +121,8 @@ def test_absent_data_skips_figures_with_a_note(tmp_path: Path) -> None:
         (run_dir / "steps.csv").unlink()
     report = plot_directory(runs, PlotOptions(out_dir=tmp_path / "plots"))
     assert set(report.skipped) == {"lr_sweep", "test_rewards", "trajectories", "transfer"}
-    assert sorted(p.name for p in report.written) == ["curves_1v1.png", "sim_vs_real.png", "summary.csv", "summary.md"]
+    written = sorted(p.name for p in report.written)
+    assert written == ["curves_1v1.png", "detection.csv", "runs.csv", "sim_vs_real.png", "summary.csv", "summary.md"]
     assert "test_rewards skipped: no test episodes" in (tmp_path / "plots" / "summary.md").read_text()
 
 

@@ -13,14 +13,17 @@ from support.run_dirs import write_run
 from sim2real.analysis.groups import group_runs
 from sim2real.analysis.measures import reaching
 from sim2real.analysis.runs import discover_runs
+from sim2real.analysis.options import PlotOptions
+from sim2real.analysis.outcomes import read_run_table
 from sim2real.analysis.stats import (
     first_reaching,
+    first_sustained,
     mean_band,
     rolling_mean,
     t_quantile_975,
     time_grid_matrix,
 )
-from sim2real.analysis.summary import summary_table, write_summary
+from sim2real.analysis.summary import summary_from_runs, summary_table, write_summary
 
 
 def rows(rewards: list[float], compute: float, exec_s: float, tests: list[float] = (), seed: int = 0) -> list[str]:
@@ -33,9 +36,9 @@ def rows(rewards: list[float], compute: float, exec_s: float, tests: list[float]
 @pytest.fixture()
 def hand_made(tmp_path: Path) -> Path:
     """Three pilco seeds. A: reaches 8 at its 3rd episode, 1 min per episode. B: at its 1st, 0.5 min per
-    episode. C: never. Tests: A 6 and 8, B 7, C none."""
+    episode. C: never. Tests: A 6 and 8, B 8, C none. None holds 8 for three episodes in a row."""
     write_run(tmp_path / "a", rows([0, 4, 8, 8], 1.0, 59.0, [6, 8], seed=0), algo="pilco", seed=0)
-    write_run(tmp_path / "b", rows([8, 0, 0], 2.0, 28.0, [7], seed=1), algo="pilco", seed=1)
+    write_run(tmp_path / "b", rows([8, 0, 0], 2.0, 28.0, [8], seed=1), algo="pilco", seed=1)
     write_run(tmp_path / "c", rows([1, 2], 3.0, 0.0, seed=2), algo="pilco", seed=2)
     return tmp_path
 
@@ -59,26 +62,39 @@ def test_summary_numbers_match_hand_computation(hand_made: Path) -> None:
     assert row.minutes_to_optimum == pytest.approx(1.75)  # (3 x 1 min + 1 x 0.5 min) / 2
     assert row.compute_s_per_episode == pytest.approx(16 / 9)  # (4 x 1 + 3 x 2 + 2 x 3) / 9
     assert row.exec_s_per_episode == pytest.approx(320 / 9)  # (4 x 59 + 3 x 28) / 9
-    assert (row.test_episodes, row.test_reward_mean, row.test_reward_std) == (3, pytest.approx(7.0), pytest.approx(1.0))
+    # over the seeds' mean test rewards: A 7, B 8 (C has none)
+    assert (row.test_episodes, row.test_reward_mean, row.test_reward_std) == (3, 7.5, pytest.approx(math.sqrt(0.5)))
+    assert row.sustained_optimum == 0 and np.isnan(row.episodes_to_sustained)  # 3 in a row: none of them
+    assert np.isnan(row.test_true_reward_mean) and np.isnan(row.detector_precision)  # no ground truth logged
+    assert (row.optimum, row.setup_runs) == (8.0, 0) and np.isnan(row.setup_s)
 
 
 def test_summary_files_are_written_with_notes(hand_made: Path, tmp_path: Path) -> None:
     out = tmp_path / "out"
-    paths = write_summary(group_runs(discover_runs(hand_made, [])), out, ["lr_sweep skipped: no sweep"])
-    assert [p.name for p in paths] == ["summary.csv", "summary.md"]
+    paths = write_summary(group_runs(discover_runs(hand_made, [])), PlotOptions(out), ["lr_sweep skipped: no sweep"])
+    assert [p.name for p in paths] == ["runs.csv", "summary.csv", "detection.csv", "summary.md"]
     assert pd.read_csv(out / "summary.csv")["episodes_to_optimum"].tolist() == [2.0]
+    runs = read_run_table(out / "runs.csv")
+    assert runs["episodes_to_optimum"].tolist()[:2] == [3.0, 1.0] and np.isnan(runs["episodes_to_optimum"][2])
+    recomputed = summary_from_runs(runs).astype({"variant": object})  # the published table, from runs.csv alone
+    published = pd.read_csv(out / "summary.csv").fillna({"variant": ""})
+    pd.testing.assert_frame_equal(recomputed, published, check_dtype=False)
     markdown = (out / "summary.md").read_text()
-    assert "| pilco | 1v1 | sim | – | 3 | 0 1 2 |" in markdown
+    assert "| pilco | 1v1 | sim | – | 3 | 8 | 2 | 2 |" in markdown
     assert "- lr_sweep skipped: no sweep" in markdown
+    assert "- 3 run(s) have no setup.csv" in markdown
 
 
 def test_reaching_counts_iterations_and_minutes_to_a_threshold(hand_made: Path) -> None:
     runs = {r.seed: r for r in discover_runs(hand_made, [])}
-    a = reaching(runs[0], threshold=4.0)
+    a = reaching(runs[0], target=4.0)
     assert (a.episodes, a.iterations, a.minutes) == (2, 20, pytest.approx(2.0))
-    compute_only = reaching(runs[1], threshold=8.0, time_axis="compute")
+    held = reaching(runs[0], target=4.0, sustain=3)  # 4, 8, 8 from the second episode on
+    assert (held.episodes, held.iterations, held.minutes) == (2, 20, pytest.approx(2.0))
+    assert not reaching(runs[0], target=8.0, sustain=3).reached  # 8, 8 and the run ends
+    compute_only = reaching(runs[1], target=8.0, time_axis="compute")
     assert compute_only.minutes == pytest.approx(2.0 / 60)
-    never = reaching(runs[2], threshold=4.0)
+    never = reaching(runs[2], target=4.0)
     assert not never.reached and (never.budget_episodes, never.budget_iterations) == (2, 20)
     assert never.budget_minutes == pytest.approx(0.1)  # 2 x 3 s
 
@@ -124,3 +140,10 @@ def test_time_grid_holds_previous_value_and_is_nan_outside_a_seed() -> None:
 def test_first_reaching() -> None:
     assert first_reaching(np.array([1.0, 7.999999999, 9.0]), 8.0) == 1
     assert first_reaching(np.array([1.0]), 8.0) is None
+
+
+def test_first_sustained() -> None:
+    assert first_sustained(np.array([8, 0, 8, 8, 7.9999999999, 1]), 8.0, 3) == 2
+    assert first_sustained(np.array([8, 8, 0, 8, 8]), 8.0, 3) is None  # luck twice, never three in a row
+    assert first_sustained(np.array([8, 8]), 8.0, 3) is None  # too short to show it
+    assert first_sustained(np.array([9.0]), 8.0, 1) == first_reaching(np.array([9.0]), 8.0) == 0

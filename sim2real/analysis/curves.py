@@ -7,7 +7,8 @@ most common variant, see :func:`sim2real.analysis.groups.primary_groups`): the m
 band. DQL and the random policy are drawn as the centred rolling mean of ``window`` neighbouring episodes
 (computed per seed, then averaged) over a thin raw mean; Deep PILCO is drawn raw. Against minutes the seeds are
 put on a common, geometrically spaced time grid, each contributing only between its first and last episode. On
-both axes a point is drawn only where at least half of the seeds have data. Dotted black: the oracle's optimum.
+both axes a point is drawn only where at least half of the seeds have data. Dotted black: the optimum of the
+runs' fields (the oracle's without a field record; else the mean of their expected optima, :mod:`.measures`).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 
 from sim2real.analysis.groups import RunGroup, primary_groups
-from sim2real.analysis.measures import cumulative_minutes
+from sim2real.analysis.measures import cumulative_minutes, reference_line
 from sim2real.analysis.options import ROLLING_ALGOS, FigureSkipped, PlotOptions
 from sim2real.analysis.stats import Band, episode_matrix, mean_band, rolling_mean, time_grid_matrix
 from sim2real.analysis.style import Colour, algo_colour, algo_name, backend_name, backend_order, save_figure
@@ -123,10 +124,10 @@ def _draw_row(axes: tuple[Axes, Axes], groups: list[RunGroup], options: PlotOpti
         draw_reward_vs_episodes(by_episode, group, options, algo_name(group.key.algo, group.key.variant_label), colour)
         first, last = draw_reward_vs_minutes(by_minute, group, options, colour)
         span = [min(span[0], first), max(span[1], last)]
-    optimum = max((g.optimal_reward for g in groups if g.optimal_reward is not None), default=None)
+    reference = reference_line([run for group in groups for run in group.runs])
     for ax in axes:
-        if optimum is not None:
-            ax.axhline(optimum, color="black", linestyle=":", linewidth=1.3, label=f"oracle optimum ({optimum:g})")
+        if reference is not None:
+            ax.axhline(reference[0], color="black", linestyle=":", linewidth=1.3, label=reference[1])
         ax.set_ylabel("training episodic reward")
     longest = max(len(run.train) for g in groups for run in g.runs)
     log_axis(by_episode, 1.0, float(longest))

@@ -65,11 +65,6 @@ class RunGroup:
     def seeds(self) -> list[int]:
         return sorted(run.seed for run in self.runs)
 
-    @property
-    def optimal_reward(self) -> float | None:
-        values = [r.optimal_reward for r in self.runs if r.optimal_reward is not None]
-        return max(values) if values else None
-
 
 def _label(key: str) -> str:
     return CONFIG_VARIANT_KEYS[key][1] if key in CONFIG_VARIANT_KEYS else key.rsplit(".", 1)[-1]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from sim2real.analysis.measures import TIME_AXES
+from sim2real.analysis.measures import SUSTAIN_EPISODES, TIME_AXES
 from sim2real.analysis.stats import CI_METHODS
 from sim2real.analysis.style import FORMATS
 from sim2real.core.checks import at_least, one_of, require, within
@@ -28,7 +28,8 @@ class PlotOptions:
         window: episodes in the centred rolling mean of DQL (and the random policy); the paper uses 6.
         ci: ``t`` (Student t-interval over seeds) or ``bootstrap`` (percentile bootstrap over seeds), 95 %.
         time_axis: ``total`` (compute + execution seconds) or ``compute`` (compute seconds only).
-        threshold: the reward to reach in sim_vs_real, as a fraction of the oracle optimum (0 < threshold <= 1).
+        threshold: the reward to reach in sim_vs_real, as a fraction of each run's optimum (0 < threshold <= 1).
+        sustain: consecutive training episodes at the optimum that make reaching it sustained (at least 1).
     """
 
     out_dir: Path
@@ -37,6 +38,7 @@ class PlotOptions:
     ci: str = "t"
     time_axis: str = "total"
     threshold: float = 1.0
+    sustain: int = SUSTAIN_EPISODES
 
     def __post_init__(self) -> None:
         require(
@@ -47,6 +49,7 @@ class PlotOptions:
         one_of("ci", self.ci, CI_METHODS)
         one_of("time_axis", self.time_axis, TIME_AXES)
         within("threshold", self.threshold, 0.0, 1.0, open_low=True)
+        at_least("sustain", self.sustain, 1)
 
     @property
     def time_label(self) -> str:

@@ -15,7 +15,7 @@ from sim2real.analysis.sim_vs_real import make_sim_vs_real
 from sim2real.analysis.summary import write_summary
 from sim2real.analysis.sweep import make_lr_sweep
 from sim2real.analysis.trajectories import make_trajectories
-from sim2real.analysis.transfer import make_transfer
+from sim2real.analysis.transfer_figure import make_transfer
 
 FigureMaker = Callable[[list[RunGroup], PlotOptions, list[str]], list[Path]]
 
@@ -64,5 +64,5 @@ def plot_directory(root: Path, options: PlotOptions, figures: tuple[str, ...] = 
             report.skipped[name] = str(why)
     if "summary" in figures:
         notes = [f"{name} skipped: {why}" for name, why in report.skipped.items()] + report.warnings
-        report.written += write_summary(groups, options.out_dir, notes)
+        report.written += write_summary(groups, options, notes)
     return report

@@ -1,15 +1,19 @@
 """Finding and loading the run directories that ``sim2real-train`` writes.
 
 A run directory holds ``episodes.csv``, ``steps.csv`` (optional for plotting) and ``.hydra/config.yaml`` plus
-``.hydra/overrides.yaml``. Anything that does not look like a finished or running run (no config, no CSV rows,
-a header that is not the schema of :mod:`sim2real.experiment.runformat.columns`) is skipped with a warning naming
-the file; a run that is still going (its last CSV line half-written) is read up to its last complete line. Rows
-that cannot be right are dropped with a warning: duplicated episode indices (two processes wrote the run; the first
-row of each is kept) and arena rewards outside 0..n_iterations. A folder that cannot be read is named in a warning.
+``.hydra/overrides.yaml``; ``field.json`` (simulated backends: the drawn field and its optima) and ``setup.csv``
+(the set-up of each process that worked on the run, measured apart from the episodes) are read when present.
+Anything that does not look like a finished or running run (no config, no CSV rows, a header that is not the schema
+of :mod:`sim2real.experiment.runformat.columns`; a run from before the ground-truth columns is read with them
+unknown) is skipped with a warning naming the file; a run that is still going (its last CSV line half-written) is
+read up to its last complete line. Rows that cannot be right are dropped with a warning: duplicated episode indices
+(two processes wrote the run; the first row of each is kept) and arena rewards outside 0..n_iterations. A folder
+that cannot be read is named in a warning.
 """
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -23,8 +27,19 @@ from omegaconf.errors import OmegaConfBaseException
 
 from sim2real.envs.gym_task import run_labels
 from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, GROUND_TRUTH_COLUMNS, STEP_COLUMNS
-from sim2real.experiment.runformat.layout import CONFIG_YAML, EPISODES_CSV, HYDRA_DIR, OVERRIDES_YAML, STEPS_CSV
+from sim2real.experiment.runformat.layout import (
+    CONFIG_YAML,
+    EPISODES_CSV,
+    FIELD_RECORD,
+    HYDRA_DIR,
+    OVERRIDES_YAML,
+    STEPS_CSV,
+)
 from sim2real.experiment.runformat.tables import TableError, read_table
+
+SETUP_CSV = "setup.csv"  #: the run's set-up clocks, one row per process (written by runs since set-up is measured)
+#: setup.csv columns the analysis reads (seconds of wall time)
+SETUP_READ = ("session", "setup_s", "compile_s")
 
 #: Columns that must hold numbers in every kept row (rows where they do not are dropped with a warning);
 #: ``optimal_reward`` may be empty (a Gymnasium task whose optimum is unknown).
@@ -52,6 +67,9 @@ class Run:
         overrides: the command-line overrides of this job (``.hydra/overrides.yaml``), e.g. ``algo.lr=0.01``.
         episodes: every row of episodes.csv (train and test phases).
         steps: every row of steps.csv, or None when it is absent or unusable.
+        field_record: ``field.json`` (the drawn field and its optima), or None (a real robot, a task, an older run).
+        setup: the ``setup.csv`` rows (``session``, ``setup_s``, ``compile_s``), or None for a run written before
+            set-up was measured apart (its first episode's ``compute_s`` may then hold a compile).
     """
 
     path: Path
@@ -64,6 +82,8 @@ class Run:
     episodes: pd.DataFrame
     steps: pd.DataFrame | None = None
     variant: tuple[tuple[str, str], ...] = field(default=())
+    field_record: dict[str, Any] | None = None
+    setup: pd.DataFrame | None = None
 
     @property
     def train(self) -> pd.DataFrame:
@@ -164,7 +184,37 @@ def load_run(path: Path, warn: list[str]) -> Run:
         overrides=tuple(str(o) for o in (overrides or [])),
         episodes=episodes,
         steps=_load_steps(path / STEPS_CSV, warn),
+        field_record=_load_field(path / FIELD_RECORD, warn),
+        setup=_load_setup(path / SETUP_CSV, warn),
     )
+
+
+def _load_field(path: Path, warn: list[str]) -> dict[str, Any] | None:
+    """``field.json`` as a mapping; None when absent, or unreadable (with a warning)."""
+    if not path.exists():
+        return None
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as err:
+        warn.append(f"{path}: not readable JSON ({err}); the run is judged against its logged optimum")
+        return None
+    return record if isinstance(record, dict) else None
+
+
+def _load_setup(path: Path, warn: list[str]) -> pd.DataFrame | None:
+    """The set-up rows of ``setup.csv`` (the columns of :data:`SETUP_READ`); None when absent or unusable."""
+    if not path.exists():
+        return None
+    try:
+        table = pd.read_csv(path)
+    except (OSError, ValueError) as err:
+        warn.append(f"{path}: not a readable CSV ({err}); its set-up time is left out")
+        return None
+    if missing := [c for c in SETUP_READ if c not in table]:
+        warn.append(f"{path}: lacks the columns {missing}; its set-up time is left out")
+        return None
+    values = table[list(SETUP_READ)].apply(pd.to_numeric, errors="coerce")
+    return values.dropna().reset_index(drop=True)
 
 
 def _drop_duplicates(table: pd.DataFrame, key: tuple[str, ...], path: Path, warn: list[str]) -> pd.DataFrame:

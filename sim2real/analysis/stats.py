@@ -130,3 +130,81 @@ def first_reaching(rewards: np.ndarray, threshold: float) -> int | None:
     """0-based index of the first episode whose reward is at least ``threshold`` (1e-9 tolerance), else None."""
     hits = np.flatnonzero(np.asarray(rewards, dtype=float) >= threshold - 1e-9)
     return int(hits[0]) if hits.size else None
+
+
+def first_sustained(rewards: np.ndarray, threshold: float, length: int) -> int | None:
+    """0-based index of the first episode from which ``length`` consecutive episodes all reach ``threshold``
+    (1e-9 tolerance), else None (also when there are fewer than ``length`` episodes)."""
+    hit = np.asarray(rewards, dtype=float) >= threshold - 1e-9
+    if length < 1:
+        raise ValueError(f"length = {length} must be at least 1")
+    if hit.size < length:
+        return None
+    runs = np.convolve(hit.astype(int), np.ones(length, dtype=int), mode="valid")  # hits in each window
+    starts = np.flatnonzero(runs == length)
+    return int(starts[0]) if starts.size else None
+
+
+#: how zero differences are treated: dropped before ranking (Wilcoxon's own method, scipy's ``wilcox``)
+ZERO_METHOD = "wilcox"
+
+
+@dataclass(frozen=True)
+class PairedTest:
+    """A one-sided Wilcoxon signed-rank test of ``first > second``, paired.
+
+    Attributes:
+        seeds: pairs with both values; ``zero_differences``: pairs whose rounded difference is 0 (dropped, see
+            :data:`ZERO_METHOD`); ``pairs``: the pairs the test counts (``seeds - zero_differences``).
+        mean_difference: mean of ``first - second`` over all ``seeds`` pairs (unrounded).
+        statistic: the sum of the ranks of the positive differences (ties share their mean rank).
+        p_value: the exact one-sided p (every sign assignment of the ``pairs`` differences enumerated, so ties
+            are handled exactly); NaN with fewer than 2 ``pairs``.
+    """
+
+    seeds: int
+    zero_differences: int
+    pairs: int
+    mean_difference: float
+    statistic: float
+    p_value: float
+
+
+def paired_signed_rank(first: np.ndarray, second: np.ndarray, resolution: float) -> PairedTest:
+    """One-sided signed-rank test that ``first`` exceeds ``second`` (paired arrays of equal length).
+
+    The differences are rounded to multiples of ``resolution`` (the reward's: 0.1 for the mean of 10 whole test
+    rewards) before ranking, so floating-point noise splits no tie and makes no zero non-zero. The p-value is
+    the exact permutation distribution of the statistic over the sign flips of the non-zero differences
+    (``scipy.stats.wilcoxon`` with a ``PermutationMethod`` of unlimited resamples: exact with ties).
+    """
+    a, b = np.asarray(first, dtype=float), np.asarray(second, dtype=float)
+    if a.shape != b.shape:
+        raise ValueError(f"paired samples of different shapes {a.shape} and {b.shape}")
+    units = np.round((a - b) / resolution).astype(int)  # differences in whole resolution steps
+    nonzero = units[units != 0]
+    mean = float(np.mean(a - b)) if a.size else float("nan")
+    if nonzero.size < 2:
+        return PairedTest(a.size, int(a.size - nonzero.size), int(nonzero.size), mean, float("nan"), float("nan"))
+    exact = scipy_stats.PermutationMethod(n_resamples=np.inf)  # every sign assignment: 2**pairs of them
+    result = scipy_stats.wilcoxon(nonzero, zero_method=ZERO_METHOD, alternative="greater", method=exact)
+    return PairedTest(
+        a.size, int(a.size - nonzero.size), int(nonzero.size), mean, float(result.statistic), float(result.pvalue)
+    )
+
+
+def holm(p_values: np.ndarray) -> np.ndarray:
+    """Holm's step-down adjustment of a family of p-values (NaN entries are not in the family and stay NaN).
+
+    The i-th smallest of m p-values becomes max over j <= i of min(1, (m - j + 1) p_(j)); a test is significant
+    at level alpha for the family exactly when its adjusted p is at most alpha. (scipy has Benjamini-Hochberg,
+    not Holm.)
+    """
+    p = np.asarray(p_values, dtype=float)
+    adjusted = np.full(p.shape, np.nan)
+    known = np.flatnonzero(~np.isnan(p))
+    order = known[np.argsort(p[known], kind="stable")]
+    m = order.size
+    scaled = np.minimum(1.0, (m - np.arange(m)) * p[order])
+    adjusted[order] = np.maximum.accumulate(scaled)
+    return adjusted

@@ -2,7 +2,7 @@
 
 A panel for every algorithm x case x backend x learning-rate key (a swept key whose last part contains ``lr``,
 such as ``algo.lr``) with at least two values. One curve per value, mean over seeds with its 95 % band, drawn
-like :mod:`sim2real.analysis.curves` (rolling mean for DQL); the oracle optimum is the dotted black line.
+like :mod:`sim2real.analysis.curves` (rolling mean for DQL); the runs' optimum is the dotted black line.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from matplotlib.ticker import MaxNLocator
 
 from sim2real.analysis.curves import draw_reward_vs_episodes
 from sim2real.analysis.groups import RunGroup
+from sim2real.analysis.measures import reference_line
 from sim2real.analysis.options import ROLLING_ALGOS, FigureSkipped, PlotOptions
 from sim2real.analysis.style import algo_name, backend_name, save_figure
 
@@ -47,8 +48,9 @@ def make_lr_sweep(groups: list[RunGroup], options: PlotOptions) -> list[Path]:
         for i, (value, group) in enumerate(lines):
             label = f"{key.rsplit('.', 1)[-1]} = {value:g} ({len(group.runs)} seed(s))"
             draw_reward_vs_episodes(ax, group, options, label, colours(i))
-        optimum = max((g.optimal_reward or 0.0) for _, g in lines)
-        ax.axhline(optimum, color="black", linestyle=":", linewidth=1.3, label=f"oracle optimum ({optimum:g})")
+        reference = reference_line([run for _, group in lines for run in group.runs])
+        if reference is not None:
+            ax.axhline(reference[0], color="black", linestyle=":", linewidth=1.3, label=reference[1])
         smoothing = f", rolling mean of {options.window}" if algo in ROLLING_ALGOS and options.window > 1 else ""
         ax.set_title(f"{algo_name(algo)}, case {case}, {backend_name(backend)}{smoothing}")
         ax.set_xlabel("training episode")

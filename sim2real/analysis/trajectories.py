@@ -2,10 +2,14 @@
 
 One panel per case x backend. The arena comes from the run's own config (``cfg.arena``, ``cfg.case``) through
 :func:`sim2real.world.build.make_world`: field walls, obstacles (dark grey), zones (light red / blue / grey),
-enemies as rotated boxes, the start (star). Each algorithm's path is the first test episode of its lowest seed,
-ground truth (``true_x``, ``true_y``) when logged, else the estimate, with the start prepended; paths of
-different algorithms are shifted by a few centimetres so that shared moves stay visible. The oracle's optimal
-path (noise-free simulator) is the dotted black line.
+enemies as rotated boxes, the start (star). A run on a field with a reality gap is drawn on **its drawn field**
+(``field.json``): the obstacles and enemies where they really are, the map's obstacles and enemies as dashed
+outlines where they differ, a map obstacle missing on the field as a red dashed outline, boxes the map does not
+know hatched brown. Each algorithm's path is the first test episode of its lowest seed (the same seed, so the same
+field, for every algorithm of a panel where they share one), ground truth (``true_x``, ``true_y``) when logged,
+else the estimate, with the start prepended; paths of different algorithms are shifted by a few centimetres so
+that shared moves stay visible. The dotted black line is the best path: the oracle's (noise-free simulator), on a
+gapped field the path of its expected optimum (``field.json``).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon, Rectangle
 
 from sim2real.analysis.groups import RunGroup, primary_groups
+from sim2real.analysis.measures import run_gap
 from sim2real.analysis.options import FigureSkipped, PlotOptions
 from sim2real.analysis.runs import Run
 from sim2real.analysis.style import algo_colour, algo_name, backend_name, backend_order, save_figure
@@ -58,8 +63,42 @@ def oracle_path(run: Run, world: World) -> tuple[np.ndarray, float]:
     return np.array([world.grid.centre(cell) for cell in result.path]), float(result.reward)
 
 
-def draw_arena(ax: Axes, world: World) -> None:
-    """Field, zones, obstacles, enemies and start, map frame in metres."""
+def _outline(ax: Axes, corners, colour: str, label: str | None = None, width: float = 1.2) -> None:
+    ax.add_patch(Polygon(np.asarray(corners), closed=True, fill=False, edgecolor=colour, linestyle="--",
+                         linewidth=width, zorder=3, label=label))  # fmt: skip
+
+
+def draw_field(ax: Axes, world: World, record: dict) -> None:
+    """The drawn field of a run (``field.json``'s ``field``) over the nominal map: true obstacles and enemies
+    filled, the map's where they differ as dashed outlines, missing map obstacles red dashed, unknown boxes."""
+    field = record.get("field", {})
+    missing = {name for group in field.get("missing_obstacles", []) for name in str(group).split("+")}
+    for rect in world.arena.obstacles:
+        _outline(
+            ax,
+            rect.corners(),
+            "#d62728" if rect.name in missing else "0.55",
+            width=1.6 if rect.name in missing else 0.9,
+        )
+    for corners in field.get("obstacles", []):
+        ax.add_patch(Polygon(np.asarray(corners), closed=True, color="0.35", zorder=1))
+    for corners in field.get("extra_boxes", []):
+        ax.add_patch(Polygon(np.asarray(corners), closed=True, facecolor="#c49c6b", edgecolor="#6b4423", hatch="///",
+                             zorder=2))  # fmt: skip
+    for box in world.case.enemy_boxes(world.enemy_size):
+        _outline(ax, box, "0.3")
+    for corners in field.get("enemies", []):
+        ax.add_patch(Polygon(np.asarray(corners), closed=True, facecolor="black", edgecolor="black", zorder=2))
+
+
+def gap_active(run: Run) -> bool:
+    """Whether the run's field differs from the map (``field.json``'s ``gap_active``)."""
+    return bool((run.field_record or {}).get("gap_active"))
+
+
+def draw_arena(ax: Axes, world: World, record: dict | None = None) -> None:
+    """Field, zones, obstacles, enemies and start, map frame in metres; ``record`` (a gapped run's
+    ``field.json``): its drawn field instead of the map's obstacles and enemies."""
     b = world.arena.bounds
     for zone in world.arena.zones:
         colour = "#f4cccc" if zone.name.startswith("red") else "#cfe2f3" if zone.name.startswith("blue") else "#eeeeee"
@@ -68,14 +107,14 @@ def draw_arena(ax: Axes, world: World) -> None:
                 (zone.x_min, zone.y_min), zone.x_max - zone.x_min, zone.y_max - zone.y_min, color=colour, zorder=0
             )
         )
-    for rect in world.arena.obstacles:
-        ax.add_patch(
-            Rectangle(
-                (rect.x_min, rect.y_min), rect.x_max - rect.x_min, rect.y_max - rect.y_min, color="0.35", zorder=1
-            )
-        )
-    for box in world.case.enemy_boxes(world.enemy_size):
-        ax.add_patch(Polygon(box, closed=True, facecolor="black", edgecolor="black", zorder=2))
+    if record is not None:
+        draw_field(ax, world, record)
+    else:
+        for rect in world.arena.obstacles:
+            corner, size = (rect.x_min, rect.y_min), (rect.x_max - rect.x_min, rect.y_max - rect.y_min)
+            ax.add_patch(Rectangle(corner, *size, color="0.35", zorder=1))
+        for box in world.case.enemy_boxes(world.enemy_size):
+            ax.add_patch(Polygon(box, closed=True, facecolor="black", edgecolor="black", zorder=2))
     ax.add_patch(
         Rectangle((b.x_min, b.y_min), b.x_max - b.x_min, b.y_max - b.y_min, fill=False, linewidth=3, edgecolor="black")
     )
@@ -112,33 +151,69 @@ def _draw_path(ax: Axes, points: np.ndarray, colour: str, style: str, label: str
     ax.plot(*shifted[-1], marker="s", markersize=9, color=colour, markeredgecolor="black", zorder=5)
 
 
-def _draw_panel(ax: Axes, groups: list[RunGroup], warn: list[str]) -> None:
-    first = groups[0].runs[0]
+def _panel_runs(groups: list[RunGroup]) -> list[Run]:
+    """One run with a test episode per group: the lowest seed that every group has, else each group's lowest."""
+    with_path = [[r for r in g.runs if greedy_path(r) is not None] for g in groups]
+    shared = set.intersection(*({r.seed for r in runs} for runs in with_path))
+    if shared:
+        return [next(r for r in runs if r.seed == min(shared)) for runs in with_path]
+    return [runs[0] for runs in with_path]
+
+
+def best_path(run: Run, world: World) -> tuple[np.ndarray, str]:
+    """(cell-centre path, label) of the best episode: on a gapped field its expected optimum's path, else the
+    oracle's."""
+    record = run.field_record or {}
+    if gap_active(run) and record.get("expected_optimum_path"):
+        cells = [tuple(c) for c in record["expected_optimum_path"]]
+        value = record.get("expected_optimum", float("nan"))
+        return np.array([world.grid.centre(c) for c in cells]), f"best path on this field (expected {value:.3g})"
+    path, reward = oracle_path(run, world)
+    return path, f"oracle optimum (reward {reward:g})"
+
+
+def _draw_panel(ax: Axes, groups: list[RunGroup], warn: list[str]) -> bool:
+    """Draw one panel; returns whether it shows a gapped field."""
+    runs = _panel_runs(groups)
+    first = runs[0]
     world = world_of(first)
-    draw_arena(ax, world)
+    on_field = gap_active(first)
+    draw_arena(ax, world, first.field_record if on_field else None)
+    if on_field and len({r.seed for r in runs}) > 1:
+        warn.append(f"trajectories: {world.case.name} {first.backend}: the algorithms share no seed; the field drawn "
+                    f"is seed {first.seed}'s, the other paths ran on their own fields")  # fmt: skip
     try:
-        path, reward = oracle_path(first, world)
-        _draw_path(ax, path, "black", ":", f"oracle optimum (reward {reward:g})", 0.0)
+        path, label = best_path(first, world)
+        _draw_path(ax, path, "black", ":", label, 0.0)
     except Exception as err:  # the oracle is a reference only; a failure must not lose the figure
         warn.append(f"trajectories: no oracle path for {first.path} ({err})")
-    for i, group in enumerate(groups):
-        run, (points, reward) = next((r, p) for r in group.runs if (p := greedy_path(r)) is not None)
+    for i, (group, run) in enumerate(zip(groups, runs, strict=True)):
+        points, reward = greedy_path(run) or (np.zeros((1, 2)), 0.0)
         offset = _PATH_OFFSET_M * (i + 1 - (len(groups) + 1) / 2) if len(groups) > 1 else _PATH_OFFSET_M
         stays = ", stays at start" if np.all(np.hypot(*(points - points[0]).T) < 0.2) else ""
         label = f"{algo_name(group.key.algo)}, seed {run.seed} (test reward {reward:g}{stays})"
         _draw_path(ax, points, algo_colour(group.key.algo), "-", label, offset)
-    ax.set_title(f"case {world.case.name}, {backend_name(groups[0].key.backend)}")
+    where = f", gap {run_gap(first)} field of seed {first.seed}" if on_field else ""
+    ax.set_title(f"case {world.case.name}, {backend_name(groups[0].key.backend)}{where}")
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=9)
+    return on_field
 
 
-def _arena_handles() -> list:
-    return [
+def _arena_handles(field: bool) -> list:
+    handles = [
         Patch(color="0.35", label="obstacle"),
         Patch(color="black", label="enemy robot"),
         Patch(color="#f4cccc", label="red zone"),
         Patch(color="#cfe2f3", label="blue zone"),
         Line2D([], [], marker="*", color="gold", markeredgecolor="black", markersize=12, linestyle="", label="start"),
     ]
+    if field:
+        handles += [
+            Patch(fill=False, edgecolor="0.4", linestyle="--", label="the map's obstacle / enemy"),
+            Patch(fill=False, edgecolor="#d62728", linestyle="--", label="map obstacle missing on the field"),
+            Patch(facecolor="#c49c6b", edgecolor="#6b4423", hatch="///", label="box the map does not know"),
+        ]
+    return handles
 
 
 def make_trajectories(groups: list[RunGroup], options: PlotOptions, warn: list[str] | None = None) -> list[Path]:
@@ -152,16 +227,18 @@ def make_trajectories(groups: list[RunGroup], options: PlotOptions, warn: list[s
     cols = min(2, len(slots))
     rows = int(np.ceil(len(slots) / cols))
     fig, axes = plt.subplots(rows, cols, figsize=(7.6 * cols, 6.4 * rows), squeeze=False)
+    fields = False
     for ax, (case, backend) in zip(axes.flat, slots, strict=False):
         in_slot = [g for g in chosen if (g.key.case, g.key.backend) == (case, backend)]
         try:
-            _draw_panel(ax, in_slot, warn)
+            fields = _draw_panel(ax, in_slot, warn) or fields
         except Exception as err:  # a config the world builder rejects: name it, keep the other panels
             warn.append(f"trajectories: cannot draw case {case}, backend {backend}: {err}")
             ax.set_axis_off()
     for ax in list(axes.flat)[len(slots) :]:
         ax.set_axis_off()
     fig.suptitle("Greedy path of each final policy (first test episode; start ★, end ■)")
-    fig.legend(handles=_arena_handles(), loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=5)
+    handles = _arena_handles(fields)
+    fig.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=min(5, len(handles)))
     fig.tight_layout()
     return save_figure(fig, options.out_dir, "trajectories", options.formats)

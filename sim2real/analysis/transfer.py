@@ -1,112 +1,107 @@
-"""``transfer.png``: what each way of training costs on the real-robot stand-in, against the reality gap.
+"""The transfer study's numbers: each way of training for the real robot, against the reality gap.
 
 Runs on the *target* backend (the backend of the fine-tune and zero-shot runs, e.g. ``twin``), per mode:
 
-- **real only**: trained on the target from scratch (``transfer.mode=none``);
+- **real only**: trained on the target from scratch (``transfer.mode=none``), at every budget the study ran (the
+  full one, and the fine-tune's, so that the two meet at an equal number of target episodes);
 - **fine-tune**: the final agent of a simulator run, trained further on the target (``transfer.mode=finetune``);
 - **zero-shot**: that agent only tested on the target (``transfer.mode=zero_shot``, ``sim2real-eval``).
 
-One row per case, x = the gap level (``backend.gap.name``: none, mild, strong, then others). Columns:
-
-1. target episodes to the optimum: training episodes on the target up to and including the first whose reward is
-   at least the target reward, ``--threshold`` x the field's optimum rounded to a whole reward (zero-shot: 0
-   when the median of its test episodes reaches it). The optimum is the field's **expected** optimum
-   (``field.json``: the best policy's mean reward under the field's noise), else the logged noise-free
-   ``optimal_reward``. Rounded, because episode rewards are whole numbers: with no gap both cases give 8, the
-   nominal optimum.
-2. minutes to it, compute + execution, *the simulator's training included* (fine-tune and zero-shot add the
-   whole training time of their source run; ``--time-axis compute`` counts compute only).
-3. the mean test reward of the final greedy policy on the target, with the expected optimum (dashed black).
-
-Points: mean over the seeds that reached it, whiskers their range (min to max: the costs are skewed and drawn on
-log axes), ``k/n`` seeds beside each point (hollow markers: no seed reached it, drawn at the mean budget, a lower
-bound); test rewards: mean and standard deviation over the seeds. Colour = algorithm, marker and line style =
-mode.
+Per run (:class:`TransferOutcome`, written to ``transfer_outcomes.csv``, one row per seed): the mean test reward
+of its final greedy policy by the detector and by ground truth; when it reached its field's optimum (the
+detector's reward rounded, :func:`.measures.target_reward`): first (the paper's measure) and sustained (the first
+of ``sustain`` consecutive training episodes at it; zero-shot: the median of its test episodes reaches it, resp.
+``sustain`` consecutive test episodes do, and then costs 0 target episodes); the minutes to get there, compute +
+execution, *the simulator's training included* (fine-tune and zero-shot add the whole training time of their
+source run); the detector's confusion. ``transfer_summary.csv`` aggregates them per case x algo x mode x budget x
+gap, ``transfer_detection.csv`` gives the detector's precision and recall per case x gap level, and
+``transfer_tests.csv`` holds the paired tests (:func:`paired_tests`), recomputable from ``transfer_outcomes.csv``
+alone (:func:`paired_tests_from_table`).
 """
 
 from __future__ import annotations
 
-import json
-from collections import defaultdict
-from dataclasses import dataclass
+import math
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import Literal, TypeAlias
 
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.lines import Line2D
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+import pandas as pd
 
 from sim2real.analysis.groups import ALGO_ORDER, RunGroup, config_value
-from sim2real.analysis.measures import cumulative_minutes, episode_seconds
-from sim2real.analysis.options import FigureSkipped, PlotOptions
+from sim2real.analysis.measures import (
+    confusion,
+    cumulative_minutes,
+    episode_seconds,
+    reaching,
+    run_gap,
+    run_optimum,
+    run_true_optimum,
+    setup_seconds,
+    target_reward,
+)
+from sim2real.analysis.options import PlotOptions
 from sim2real.analysis.runs import Run, RunSkipped, load_run
-from sim2real.analysis.stats import first_reaching
-from sim2real.analysis.style import algo_colour, algo_name, save_figure
-from sim2real.experiment.runformat.layout import FIELD_RECORD, TRANSFER_RECORD
+from sim2real.analysis.stats import first_reaching, first_sustained, holm, paired_signed_rank
+from sim2real.analysis.summary import markdown_table
+from sim2real.experiment.runformat.layout import TRANSFER_RECORD
 
 MODES = ("none", "finetune", "zero_shot")
 MODE_NAMES = {"none": "real only", "finetune": "fine-tune (sim, then target)", "zero_shot": "zero-shot (sim policy)"}
-LineStyle: TypeAlias = Literal["-", "--", ":"]
-#: transfer mode -> (marker, line style) of its points and lines
-MODE_STYLE: dict[str, tuple[str, LineStyle]] = {"none": ("o", "-"), "finetune": ("s", "--"), "zero_shot": ("^", ":")}
-GAP_ORDER = ("none", "mild", "strong")
+#: gap levels first (in this order), then the one-family presets, then anything else by name
+GAP_ORDER = ("none", "mild", "strong", "strong_map", "strong_sensing", "strong_localisation", "strong_navigation")
+METRICS = {"true_reward": "test_true_reward", "reward": "test_reward"}  #: tested metric -> outcome field
 
 
 @dataclass(frozen=True)
 class TransferOutcome:
-    """One target-side run, measured.
+    """One target-side run, measured (see the module docstring; minutes include the source's training).
 
     Attributes:
-        algo, case, gap, mode, seed: what it is.
-        target: the reward to reach: threshold x optimum, rounded to a whole reward.
-        episodes: target training episodes to reach it (None: never).
-        minutes: training minutes to reach it, the source's included (None: never).
-        budget_episodes, budget_minutes: what the run spent in all (the source's minutes included).
-        test_reward: mean test reward of its final greedy policy (NaN without tests).
-        expected_optimum: the optimum the target is a fraction of.
+        algo, case, gap, mode, seed: what it is; ``train_episodes``: its training episodes on the target.
+        target: the reward to reach; ``expected_optimum``, ``true_optimum``: its field's optima.
+        episodes, minutes: to reach the target first (NaN: never); ``sustained_episodes``, ``sustained_minutes``:
+            to the first of ``sustain`` consecutive episodes at it (NaN: never).
+        budget_minutes: what the run spent in all (the source's minutes included).
+        test_episodes, test_reward, test_true_reward: its test episodes and their mean rewards.
+        test_detector, test_truth, test_true_pos: the detector's confusion over the test episodes, iterations;
+            ``detector``, ``truth``, ``true_pos``: over all its episodes.
+        setup_s: set-up wall seconds of the run itself (``setup.csv``; NaN when not measured).
     """
 
     algo: str
     case: str
     gap: str
     mode: str
+    train_episodes: int
     seed: int
     target: float
-    episodes: int | None
-    minutes: float | None
-    budget_episodes: int
-    budget_minutes: float
-    test_reward: float
     expected_optimum: float
+    true_optimum: float
+    episodes: float
+    minutes: float
+    sustained_episodes: float
+    sustained_minutes: float
+    budget_minutes: float
+    test_episodes: int
+    test_reward: float
+    test_true_reward: float
+    test_detector: float
+    test_truth: float
+    test_true_pos: float
+    detector: float
+    truth: float
+    true_pos: float
+    setup_s: float
 
 
-def _read_json(path: Path) -> dict | None:
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
+OUTCOME_COLUMNS = tuple(f.name for f in fields(TransferOutcome))
 
 
 def run_mode(run: Run) -> str:
     """``transfer.mode`` of a run (``none`` for runs from before transfers existed)."""
     value = config_value(run.config, "transfer.mode")
     return str(value) if value in MODES else "none"
-
-
-def run_gap(run: Run) -> str:
-    """``backend.gap.name`` of a run (``none`` without a gap block)."""
-    value = config_value(run.config, "backend.gap.name")
-    return "none" if value is None else str(value)
-
-
-def expected_optimum(run: Run) -> float:
-    """The optimum a run on a simulated field is measured against: ``field.json``'s expected optimum, else the
-    logged noise-free optimum."""
-    record = _read_json(run.path / FIELD_RECORD) or {}
-    value = record.get("expected_optimum")
-    return float(value) if isinstance(value, int | float) else float(run.optimal_reward or np.nan)
 
 
 class SourceCosts:
@@ -119,7 +114,7 @@ class SourceCosts:
 
     def minutes(self, run: Run) -> float:
         """Training minutes of the run ``run`` started from (0 with a warning when it cannot be read)."""
-        record = _read_json(run.path / TRANSFER_RECORD) or {}
+        record = _read_json(run.path / TRANSFER_RECORD)
         source = Path(str(record.get("source_run", config_value(run.config, "transfer.source") or ""))).resolve()
         if source not in self._minutes:
             found = self._runs.get(source)
@@ -133,25 +128,58 @@ class SourceCosts:
         return self._minutes[source]
 
 
+def _read_json(path: Path) -> dict:
+    import json
+
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return record if isinstance(record, dict) else {}
+
+
+def _nan(value: float | int | None) -> float:
+    return float("nan") if value is None else float(value)
+
+
+def _zero_shot_reach(tests: np.ndarray, target: float, sustain: int) -> tuple[bool, bool]:
+    """(first, sustained) for a policy that is only tested: the median test reaches the target; ``sustain``
+    consecutive test episodes do."""
+    first = bool(len(tests)) and float(np.median(tests)) >= target - 1e-9
+    return first, first_sustained(tests, target, sustain) is not None
+
+
 def measure(run: Run, costs: SourceCosts, options: PlotOptions) -> TransferOutcome:
     """The cost and result of one target-side run (see the module docstring)."""
-    mode, optimum = run_mode(run), expected_optimum(run)
-    target = float(np.floor(options.threshold * optimum + 0.5))  # a whole reward
+    mode, target = run_mode(run), target_reward(run, options.threshold)
     source_minutes = costs.minutes(run) if mode != "none" else 0.0
-    tests = run.test["reward"].to_numpy(dtype=float)
-    test_reward = float(np.mean(tests)) if len(tests) else float("nan")
-    train = run.train
+    test = run.test
+    tests = test["reward"].to_numpy(dtype=float)
     minutes = cumulative_minutes(run, options.time_axis) + source_minutes
-    budget = (len(train), float(minutes[-1]) if len(train) else source_minutes)
+    budget = float(minutes[-1]) if len(minutes) else source_minutes
     if mode == "zero_shot":
-        reached = bool(len(tests)) and float(np.median(tests)) >= target - 1e-9
-        episodes, spent = (0, source_minutes) if reached else (None, None)
+        first, held = _zero_shot_reach(tests, target, options.sustain)
+        reach = (0.0 if first else math.nan, source_minutes if first else math.nan)
+        sustained = (0.0 if held else math.nan, source_minutes if held else math.nan)
     else:
-        index = first_reaching(train["reward"].to_numpy(dtype=float), target)
-        episodes, spent = (None, None) if index is None else (index + 1, float(minutes[index]))
+        hit = first_reaching(run.train["reward"].to_numpy(dtype=float), target)
+        reach = (math.nan, math.nan) if hit is None else (float(hit + 1), float(minutes[hit]))
+        kept = reaching(run, target, options.time_axis, sustain=options.sustain)
+        sustained = (_nan(kept.episodes), _nan(kept.minutes) + source_minutes)
+    on_test, overall = confusion(test), confusion(run.episodes)
+    known = on_test.episodes > 0
     return TransferOutcome(
-        run.algo, run.case, run_gap(run), mode, run.seed, target, episodes, spent, *budget, test_reward, optimum
-    )
+        algo=run.algo, case=run.case, gap=run_gap(run), mode=mode, train_episodes=len(run.train), seed=run.seed,
+        target=target, expected_optimum=run_optimum(run), true_optimum=run_true_optimum(run), episodes=reach[0],
+        minutes=reach[1], sustained_episodes=sustained[0], sustained_minutes=sustained[1], budget_minutes=budget,
+        test_episodes=len(tests), test_reward=float(np.mean(tests)) if len(tests) else math.nan,
+        test_true_reward=float(test["true_reward"].mean()) if known else math.nan,
+        test_detector=on_test.detector if known else math.nan, test_truth=on_test.truth if known else math.nan,
+        test_true_pos=on_test.true_pos if known else math.nan,
+        detector=overall.detector if overall.episodes else math.nan,
+        truth=overall.truth if overall.episodes else math.nan,
+        true_pos=overall.true_pos if overall.episodes else math.nan, setup_s=setup_seconds(run)[0],
+    )  # fmt: skip
 
 
 def target_runs(groups: list[RunGroup]) -> list[Run]:
@@ -161,225 +189,211 @@ def target_runs(groups: list[RunGroup]) -> list[Run]:
     return [run for run in runs if run.backend in targets]
 
 
-def _gap_levels(outcomes: list[TransferOutcome]) -> list[str]:
-    levels = {o.gap for o in outcomes}
-    return [g for g in GAP_ORDER if g in levels] + sorted(levels - set(GAP_ORDER))
-
-
-def _series(outcomes: list[TransferOutcome]) -> dict[tuple[str, str], list[TransferOutcome]]:
-    series: dict[tuple[str, str], list[TransferOutcome]] = defaultdict(list)
-    for outcome in outcomes:
-        series[(outcome.algo, outcome.mode)].append(outcome)
-    order = sorted(series, key=lambda k: (ALGO_ORDER.get(k[0], 9), k[0], MODES.index(k[1])))
-    return {key: series[key] for key in order}
-
-
-def _draw_cost(ax: Axes, outcomes: list[TransferOutcome], levels: list[str], metric: str) -> None:
-    """Mean over the seeds that reached the target with their range (whiskers), per gap level; ``k/n`` beside."""
-    series = _series(outcomes)
-    for s, ((algo, mode), items) in enumerate(series.items()):
-        marker, style = MODE_STYLE[mode]
-        colour = algo_colour(algo)
-        xs, ys = [], []
-        for x, level in enumerate(levels):
-            here = [o for o in items if o.gap == level]
-            if not here:
-                continue
-            hits = [getattr(o, metric) for o in here if getattr(o, metric) is not None]
-            offset = x + 0.07 * (s - (len(series) - 1) / 2)
-            if hits:
-                mean = float(np.mean(hits))
-                spread = [[mean - min(hits)], [max(hits) - mean]]  # the range: valid on log axes, never below 0
-                ax.errorbar(offset, mean, yerr=spread, color=colour, marker=marker, capsize=3, markersize=6,
-                            linestyle="none")  # fmt: skip
-                xs.append(offset)
-                ys.append(mean)
-            else:
-                budget = float(np.mean([getattr(o, f"budget_{metric}") for o in here]))
-                ax.plot(offset, budget, marker=marker, markerfacecolor="none", color=colour, linestyle="none")
-            top = float(np.mean(hits)) if hits else float(np.mean([getattr(o, f"budget_{metric}") for o in here]))
-            ax.annotate(f"{len(hits)}/{len(here)}", (offset, top), xytext=(4, 3), textcoords="offset points",
-                        fontsize=7, color=colour)  # fmt: skip
-        ax.plot(xs, ys, color=colour, linestyle=style, linewidth=1.2)
-
-
-def _draw_test(ax: Axes, outcomes: list[TransferOutcome], levels: list[str]) -> None:
-    series = _series(outcomes)
-    for s, ((algo, mode), items) in enumerate(series.items()):
-        marker, style = MODE_STYLE[mode]
-        xs, means, stds = [], [], []
-        for x, level in enumerate(levels):
-            values = [o.test_reward for o in items if o.gap == level and np.isfinite(o.test_reward)]
-            if values:
-                xs.append(x + 0.07 * (s - (len(series) - 1) / 2))
-                means.append(float(np.mean(values)))
-                stds.append(float(np.std(values)) if len(values) > 1 else 0.0)
-        ax.errorbar(xs, means, yerr=stds, color=algo_colour(algo), marker=marker, linestyle=style, capsize=3)
-    optimum = [np.mean([o.expected_optimum for o in outcomes if o.gap == level]) for level in levels]
-    ax.plot(range(len(levels)), optimum, color="black", linestyle="--", linewidth=1.0, marker="_", markersize=14)
-
-
-def _legend(outcomes: list[TransferOutcome]) -> list[Line2D]:
-    algos = sorted({o.algo for o in outcomes}, key=lambda a: (ALGO_ORDER.get(a, 9), a))
-    modes = [m for m in MODES if any(o.mode == m for o in outcomes)]
-    handles = [Line2D([], [], color=algo_colour(a), linewidth=6, alpha=0.7, label=algo_name(a)) for a in algos]
-    for mode in modes:
-        marker, style = MODE_STYLE[mode]
-        handles.append(Line2D([], [], color="0.3", marker=marker, linestyle=style, label=MODE_NAMES[mode]))
-    handles.append(Line2D([], [], color="black", linestyle="--", label="the field's expected optimum"))
-    handles.append(Line2D([], [], color="0.3", marker="o", markerfacecolor="none", linestyle="none",
-                          label="no seed reached it (mean budget)"))  # fmt: skip
-    return handles
-
-
-def make_transfer(groups: list[RunGroup], options: PlotOptions, warn: list[str]) -> list[Path]:
-    """Write ``transfer``: one row per case, columns episodes / minutes to the optimum and test reward."""
-    runs = target_runs(groups)
-    if not runs:
-        raise FigureSkipped("no fine-tune or zero-shot runs (transfer.mode) to compare")
-    outcomes = transfer_table(groups, options, warn)
-    cases, levels = sorted({o.case for o in outcomes}), _gap_levels(outcomes)
-    fig, axes = plt.subplots(len(cases), 3, figsize=(16, 4.4 * len(cases)), squeeze=False)
-    target = "optimum" if options.threshold == 1.0 else f"{options.threshold:g} x optimum"
-    for row, case in zip(axes, cases, strict=True):
-        in_case = [o for o in outcomes if o.case == case]
-        _draw_cost(row[0], in_case, levels, "episodes")
-        _draw_cost(row[1], in_case, levels, "minutes")
-        _draw_test(row[2], in_case, levels)
-        row[0].set_yscale("symlog", linthresh=1.0)
-        row[0].set_ylim(bottom=-0.3)
-        row[1].set_yscale("log")
-        row[1].yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
-        for ax in row[:2]:
-            ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-            ax.yaxis.set_minor_formatter(NullFormatter())
-        backend = runs[0].backend
-        what = "compute + execution" if options.time_axis == "total" else "compute"
-        row[0].set_ylabel(f"training episodes on {backend}")
-        row[1].set_ylabel(f"minutes ({what},\nthe sim training included)")
-        row[2].set_ylabel(f"test reward on {backend}")
-        titles = (
-            f"case {case}: {backend} episodes to the {target}",
-            f"case {case}: minutes to the {target}",
-            f"case {case}: test reward of the final policy",
-        )
-        for ax, title in zip(row, titles, strict=True):
-            ax.set_title(title, fontsize=11)
-            ax.set_xticks(range(len(levels)), [f"gap {level}" for level in levels])
-            ax.set_xlim(-0.4, len(levels) - 0.6)
-    fig.legend(handles=_legend(outcomes), loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=4)
-    fig.suptitle("Sim-to-real transfer against the reality gap (mean over seeds, whiskers: their range; k/n: seeds "
-                 "that reached it)", y=1.0)  # fmt: skip
-    fig.tight_layout(w_pad=2.0)
-    paths = save_figure(fig, options.out_dir, "transfer", options.formats)
-    return paths + write_transfer_summary(summary_rows(outcomes), paired_tests(outcomes), options.out_dir)
-
-
-def transfer_table(groups: list[RunGroup], options: PlotOptions, warn: list[str]) -> list[TransferOutcome]:
-    """Every target-side run, measured (see :func:`measure`)."""
+def transfer_table(groups: list[RunGroup], options: PlotOptions, warn: list[str]) -> pd.DataFrame:
+    """Every target-side run, measured: one row per run, columns :data:`OUTCOME_COLUMNS`, in a stable order."""
     costs = SourceCosts([run for group in groups for run in group.runs], options, warn)
-    return [measure(run, costs, options) for run in target_runs(groups)]
+    rows = [asdict(measure(run, costs, options)) for run in target_runs(groups)]
+    table = pd.DataFrame(rows, columns=list(OUTCOME_COLUMNS))
+    return sort_outcomes(table)
+
+
+def gap_levels(gaps) -> list[str]:
+    """The gap levels present, in :data:`GAP_ORDER`, then others by name."""
+    present = set(gaps)
+    return [g for g in GAP_ORDER if g in present] + sorted(present - set(GAP_ORDER))
+
+
+def sort_outcomes(table: pd.DataFrame) -> pd.DataFrame:
+    """Rows by case, algorithm (Deep PILCO first), mode, budget (largest first), gap level, seed."""
+    levels = gap_levels(table["gap"])
+    key = table.assign(
+        _algo=table["algo"].map(lambda a: (ALGO_ORDER.get(a, 9), a)),
+        _mode=table["mode"].map(MODES.index),
+        _budget=-table["train_episodes"],
+        _gap=table["gap"].map(levels.index),
+    )
+    order = key.sort_values(["case", "_algo", "_mode", "_budget", "_gap", "seed"], kind="stable").index
+    return table.loc[order].reset_index(drop=True)
 
 
 SUMMARY_COLUMNS = (
-    "case", "algo", "mode", "gap", "runs", "reached", "episodes_to_optimum", "minutes_to_optimum",
-    "test_reward_mean", "test_reward_std", "expected_optimum", "target",
+    "case", "algo", "mode", "train_episodes", "gap", "runs", "reached", "episodes_to_optimum", "minutes_to_optimum",
+    "sustained", "episodes_to_sustained", "minutes_to_sustained", "test_reward_mean", "test_reward_std",
+    "test_true_reward_mean", "test_true_reward_std", "expected_optimum", "true_optimum", "target",
+    "test_precision", "test_recall", "setup_s",
+)  # fmt: skip
+ROW_KEY = ["case", "algo", "mode", "train_episodes", "gap"]
+
+
+def _ratio(numerator: float, denominator: float) -> float:
+    return numerator / denominator if denominator else float("nan")
+
+
+def _std(values: pd.Series) -> float:
+    known = values.dropna()
+    return float(known.std(ddof=1)) if len(known) > 1 else float("nan")
+
+
+def summary_rows(outcomes: pd.DataFrame) -> pd.DataFrame:
+    """One row per case x algo x mode x budget x gap (``transfer_summary.csv``): means over the runs that reached
+    the optimum (first, sustained), mean and std over the runs' test rewards, the fields' optima (means), the
+    detector's precision and recall over the test episodes."""
+    rows = []
+    for key, part in sort_outcomes(outcomes).groupby(ROW_KEY, sort=False):
+        rows.append(
+            {
+                **dict(zip(ROW_KEY, key, strict=True)), "runs": len(part),
+                "reached": int(part["episodes"].notna().sum()), "episodes_to_optimum": float(part["episodes"].mean()),
+                "minutes_to_optimum": float(part["minutes"].mean()),
+                "sustained": int(part["sustained_episodes"].notna().sum()),
+                "episodes_to_sustained": float(part["sustained_episodes"].mean()),
+                "minutes_to_sustained": float(part["sustained_minutes"].mean()),
+                "test_reward_mean": float(part["test_reward"].mean()), "test_reward_std": _std(part["test_reward"]),
+                "test_true_reward_mean": float(part["test_true_reward"].mean()),
+                "test_true_reward_std": _std(part["test_true_reward"]),
+                "expected_optimum": float(part["expected_optimum"].mean()),
+                "true_optimum": float(part["true_optimum"].mean()), "target": float(part["target"].mean()),
+                "test_precision": _ratio(float(part["test_true_pos"].sum()), float(part["test_detector"].sum())),
+                "test_recall": _ratio(float(part["test_true_pos"].sum()), float(part["test_truth"].sum())),
+                "setup_s": float(part["setup_s"].mean()),
+            }
+        )  # fmt: skip
+    return pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+
+
+DETECTION_COLUMNS = ("case", "gap", "runs", "detector_rewarded", "true_rewarded", "true_pos", "precision", "recall")
+
+
+def detection_rows(outcomes: pd.DataFrame) -> pd.DataFrame:
+    """The detector against ground truth per case x gap level, over every iteration of every target-side run
+    (all modes, training and test): precision = true_pos / detector_rewarded, recall = true_pos / true_rewarded."""
+    known = sort_outcomes(outcomes).dropna(subset="detector")
+    rows = []
+    for (case, gap), part in known.groupby(["case", "gap"], sort=False):
+        detector, truth, both = (float(part[c].sum()) for c in ("detector", "truth", "true_pos"))
+        rows.append(
+            {
+                "case": case, "gap": gap, "runs": len(part), "detector_rewarded": int(detector),
+                "true_rewarded": int(truth), "true_pos": int(both), "precision": _ratio(both, detector),
+                "recall": _ratio(both, truth),
+            }
+        )  # fmt: skip
+    return pd.DataFrame(rows, columns=list(DETECTION_COLUMNS))
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """A one-sided paired comparison ``first > second`` at a gap level: (mode, budget) selectors and the gap of
+    each side (None: the level tested). A budget of None is the mode's largest (``"finetune"``: the fine-tune's)."""
+
+    label: str
+    first: tuple[str, str | None]
+    second: tuple[str, str | None]
+    first_gap: str | None = None
+    second_gap: str | None = None
+
+
+COMPARISONS = (
+    Comparison("zero-shot: no gap > gap", ("zero_shot", None), ("zero_shot", None), first_gap="none"),
+    Comparison("real only > zero-shot", ("none", None), ("zero_shot", None)),
+    Comparison("real only > fine-tune", ("none", None), ("finetune", None)),
+    Comparison("fine-tune > real only, same target episodes", ("finetune", None), ("none", "finetune")),
+)
+TEST_COLUMNS = (
+    "metric", "algo", "comparison", "gap", "seeds", "zero_differences", "pairs", "mean_difference", "statistic",
+    "p_value", "p_holm", "family_size",
 )  # fmt: skip
 
 
-def summary_rows(outcomes: list[TransferOutcome]) -> list[dict]:
-    """One row per case x algo x mode x gap: what the figure draws, as numbers (``transfer_summary.csv``).
+def _side(part: pd.DataFrame, mode: str, budget: str | None, gap: str) -> pd.DataFrame:
+    """The runs of one side: ``mode`` at ``gap``; its largest budget, or (``budget="finetune"``) the fine-tune's."""
+    rows = part[(part["mode"] == mode) & (part["gap"] == gap)]
+    if rows.empty:
+        return rows
+    if budget == "finetune":
+        tuned = part.loc[part["mode"] == "finetune", "train_episodes"]
+        wanted = int(tuned.max()) if len(tuned) else -1
+        real_budgets = part.loc[part["mode"] == "none", "train_episodes"]
+        if wanted < 0 or wanted == int(real_budgets.max()):  # no shorter real-only runs: nothing to pair
+            return rows.iloc[0:0]
+        return rows[rows["train_episodes"] == wanted]
+    return rows[rows["train_episodes"] == rows["train_episodes"].max()]
 
-    ``episodes_to_optimum`` and ``minutes_to_optimum`` are means over the ``reached`` runs (NaN when none);
-    ``test_reward_*`` over the runs' mean test rewards; ``expected_optimum`` and ``target`` (threshold x it) over
-    the runs.
+
+def _resolution(outcomes: pd.DataFrame) -> float:
+    """The resolution of a mean test reward: 1 / the least common multiple of the runs' test episode counts."""
+    counts = [int(n) for n in outcomes["test_episodes"].unique() if n > 0]
+    return 1.0 / math.lcm(*counts) if counts else 1.0
+
+
+def paired_tests_from_table(outcomes: pd.DataFrame) -> pd.DataFrame:
+    """The one-sided paired tests of the test rewards (``transfer_tests.csv``), from ``transfer_outcomes.csv``.
+
+    Pairs are (case, seed): the same field (within a gap level) and the same source agent, both cases pooled
+    (14 pairs from 7 seeds; the smallest exact p of 7 pairs, 1/128, could not survive a correction for the
+    family). Each :data:`COMPARISONS` entry at each gap level (the gap comparisons at every level but none), per
+    algorithm and per metric (:data:`METRICS`: ground truth and the detector's count). Differences are rounded to
+    the reward's resolution (:func:`_resolution`), zero differences dropped (``pairs`` counts the rest), the exact
+    p computed by :func:`.stats.paired_signed_rank`. Family: every test of one metric in the table; ``p_holm`` is
+    Holm's adjustment over that family (``family_size`` tests with a p-value).
     """
-    keyed: dict[tuple, list[TransferOutcome]] = defaultdict(list)
-    for o in outcomes:
-        keyed[(o.case, o.algo, o.mode, o.gap)].append(o)
-    levels = _gap_levels(outcomes)
-    order = sorted(keyed, key=lambda k: (k[0], ALGO_ORDER.get(k[1], 9), k[1], MODES.index(k[2]), levels.index(k[3])))
+    levels = gap_levels(outcomes["gap"])
+    resolution = _resolution(outcomes)
     rows = []
-    for key in order:
-        items = keyed[key]
-        hits = [o for o in items if o.episodes is not None]
-        tests = [o.test_reward for o in items if np.isfinite(o.test_reward)]
-        rows.append(
-            {
-                **dict(zip(("case", "algo", "mode", "gap"), key, strict=True)),
-                "runs": len(items),
-                "reached": len(hits),
-                "episodes_to_optimum": float(np.mean([o.episodes for o in hits])) if hits else float("nan"),
-                "minutes_to_optimum": float(np.mean([o.minutes for o in hits])) if hits else float("nan"),
-                "test_reward_mean": float(np.mean(tests)) if tests else float("nan"),
-                "test_reward_std": float(np.std(tests, ddof=1)) if len(tests) > 1 else float("nan"),
-                "expected_optimum": float(np.mean([o.expected_optimum for o in items])),
-                "target": float(np.mean([o.target for o in items])),
-            }
-        )
-    return rows
+    for metric, column in METRICS.items():
+        for algo in sorted(outcomes["algo"].unique(), key=lambda a: (ALGO_ORDER.get(a, 9), a)):
+            part = outcomes[outcomes["algo"] == algo]
+            for comparison in COMPARISONS:
+                for gap in levels:
+                    if comparison.first_gap == gap:
+                        continue
+                    first = _side(part, *comparison.first, comparison.first_gap or gap)
+                    second = _side(part, *comparison.second, comparison.second_gap or gap)
+                    paired = first.merge(second, on=["case", "seed"], suffixes=("_a", "_b"))
+                    paired = paired.dropna(subset=[f"{column}_a", f"{column}_b"])
+                    if paired.empty:
+                        continue
+                    test = paired_signed_rank(
+                        paired[f"{column}_a"].to_numpy(dtype=float),
+                        paired[f"{column}_b"].to_numpy(dtype=float),
+                        resolution,
+                    )
+                    rows.append({"metric": metric, "algo": algo, "comparison": comparison.label, "gap": gap,
+                                 **asdict(test)})  # fmt: skip
+    table = pd.DataFrame(rows, columns=[c for c in TEST_COLUMNS if c not in ("p_holm", "family_size")])
+    table["p_holm"], table["family_size"] = np.nan, 0
+    for metric in METRICS:
+        family = table["metric"] == metric
+        table.loc[family, "p_holm"] = holm(table.loc[family, "p_value"].to_numpy(dtype=float))
+        table.loc[family, "family_size"] = int(table.loc[family, "p_value"].notna().sum())
+    return table[list(TEST_COLUMNS)]
 
 
-#: (label, first (mode, gap), second (mode, gap) or None = same gap): one-sided "first > second" paired tests
-COMPARISONS = (
-    ("zero-shot: no gap > mild", ("zero_shot", "none"), ("zero_shot", "mild")),
-    ("zero-shot: mild > strong", ("zero_shot", "mild"), ("zero_shot", "strong")),
-    ("zero-shot: no gap > strong", ("zero_shot", "none"), ("zero_shot", "strong")),
-    ("real only > zero-shot", ("none", None), ("zero_shot", None)),
-    ("real only > fine-tune", ("none", None), ("finetune", None)),
-)
-TEST_COLUMNS = ("case", "algo", "comparison", "gap", "pairs", "mean_difference", "p_value")
-
-
-def paired_tests(outcomes: list[TransferOutcome]) -> list[dict]:
-    """One-sided Wilcoxon signed-rank tests on the test rewards, paired by seed (the same source agent and, within
-    a gap level, the same field): does the zero-shot reward fall as the gap grows, and does real-only training beat
-    zero-shot and fine-tuning at each level? ``p_value`` NaN where all pairs are equal or fewer than 2."""
-    from scipy.stats import wilcoxon
-
-    reward = {(o.case, o.algo, o.mode, o.gap, o.seed): o.test_reward for o in outcomes}
-    levels = _gap_levels(outcomes)
-    rows = []
-    for case, algo in sorted({(o.case, o.algo) for o in outcomes}, key=lambda k: (k[0], ALGO_ORDER.get(k[1], 9))):
-        seeds = sorted({o.seed for o in outcomes if (o.case, o.algo) == (case, algo)})
-        for label, (mode_a, gap_a), (mode_b, gap_b) in COMPARISONS:
-            for gap in [gap_a] if gap_a else levels:
-                pairs = [
-                    (reward.get((case, algo, mode_a, gap, s)), reward.get((case, algo, mode_b, gap_b or gap, s)))
-                    for s in seeds
-                ]
-                known = [(a, b) for a, b in pairs if a is not None and b is not None and np.isfinite(a + b)]
-                difference = np.array([a - b for a, b in known])
-                p_value = float("nan")
-                if len(known) >= 2 and np.any(difference != 0):
-                    p_value = float(wilcoxon(difference, alternative="greater").pvalue)
-                rows.append(
-                    {
-                        "case": case, "algo": algo, "comparison": label, "gap": gap if not gap_a else "",
-                        "pairs": len(known), "p_value": p_value,
-                        "mean_difference": float(difference.mean()) if len(known) else float("nan"),
-                    }
-                )  # fmt: skip
-    return [row for row in rows if row["pairs"]]
-
-
-def write_transfer_summary(rows: list[dict], tests: list[dict], out_dir: Path) -> list[Path]:
-    """``transfer_summary.csv``, ``transfer_tests.csv`` and ``transfer_summary.md`` (both tables) in ``out_dir``."""
-    import pandas as pd
-
-    from sim2real.analysis.summary import markdown_table
-
-    table = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
-    test_table = pd.DataFrame(tests, columns=list(TEST_COLUMNS))
+def write_transfer_tables(outcomes: pd.DataFrame, out_dir: Path, sustain: int) -> list[Path]:
+    """``transfer_outcomes.csv``, ``transfer_summary.csv``, ``transfer_detection.csv``, ``transfer_tests.csv``
+    and ``transfer_summary.md`` (the tables) in ``out_dir``."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    csv_path, tests_path, md_path = (out_dir / f"transfer_{n}" for n in ("summary.csv", "tests.csv", "summary.md"))
-    table.to_csv(csv_path, index=False)
-    test_table.to_csv(tests_path, index=False)
-    md_path.write_text(
+    tables = {
+        "outcomes": outcomes,
+        "summary": summary_rows(outcomes),
+        "detection": detection_rows(outcomes),
+        "tests": paired_tests_from_table(outcomes),
+    }
+    paths = []
+    for name, table in tables.items():
+        paths.append(out_dir / f"transfer_{name}.csv")
+        table.to_csv(paths[-1], index=False, lineterminator="\n")
+    md = out_dir / "transfer_summary.md"
+    md.write_text(
         "# Transfer summary\n\n"
-        + markdown_table(table)
-        + "\n\n## Paired tests of the test rewards (one-sided Wilcoxon signed-rank, paired by seed)\n\n"
-        + markdown_table(test_table)
+        "Per case x algorithm x mode x target budget x gap level. Test rewards: mean ± std over the runs (each the mean"
+        " of its test episodes), by the detector's count and by ground truth. Reached: runs whose training reward"
+        f" reached the field's optimum (`target`); sustained: the first of {sustain} consecutive episodes at it.\n\n"
+        + markdown_table(tables["summary"])
+        + "\n\n## The detector per gap level (every iteration of every run on the target)\n\n"
+        + markdown_table(tables["detection"])
+        + "\n\n## Paired tests (one-sided Wilcoxon signed-rank, exact, pairs = case x seed; Holm per metric)\n\n"
+        + markdown_table(tables["tests"])
         + "\n"
     )
-    return [csv_path, tests_path, md_path]
+    return [*paths, md]

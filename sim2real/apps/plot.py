@@ -10,7 +10,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from sim2real.analysis.measures import TIME_AXES
+from sim2real.analysis.measures import SUSTAIN_EPISODES, TIME_AXES
 from sim2real.analysis.options import PlotOptions
 from sim2real.analysis.report import FIGURE_NAMES, Report, plot_directory
 from sim2real.analysis.stats import CI_METHODS
@@ -51,7 +51,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--threshold",
         type=float,
         default=1.0,
-        help="sim_vs_real: training reward to reach, as a fraction of the oracle optimum (default 1.0)",
+        help="sim_vs_real: training reward to reach, as a fraction of each run's optimum (default 1.0)",
+    )
+    parser.add_argument(
+        "--sustain",
+        type=int,
+        default=SUSTAIN_EPISODES,
+        help="consecutive training episodes at the optimum that make reaching it sustained "
+        f"(default {SUSTAIN_EPISODES})",
     )
     parser.add_argument("-q", "--quiet", action="store_true", help="print only the list of written files")
     return parser
@@ -95,6 +102,7 @@ def main(argv: list[str] | None = None) -> int:
             ci=args.ci,
             time_axis=args.time_axis,
             threshold=args.threshold,
+            sustain=args.sustain,
         )
     except ValueError as err:
         parser.error(str(err))
