@@ -12,9 +12,9 @@ from support.run_dirs import write_run
 
 from sim2real.analysis.groups import group_runs
 from sim2real.analysis.measures import reaching
-from sim2real.analysis.runs import discover_runs
 from sim2real.analysis.options import PlotOptions
 from sim2real.analysis.outcomes import read_run_table
+from sim2real.analysis.runs import discover_runs
 from sim2real.analysis.stats import (
     first_reaching,
     first_sustained,
