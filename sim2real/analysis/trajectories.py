@@ -237,8 +237,10 @@ def make_trajectories(groups: list[RunGroup], options: PlotOptions, warn: list[s
             ax.set_axis_off()
     for ax in list(axes.flat)[len(slots) :]:
         ax.set_axis_off()
-    fig.suptitle("Greedy path of each final policy (first test episode; start ★, end ■)")
     handles = _arena_handles(fields)
-    fig.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=min(5, len(handles)))
-    fig.tight_layout()
+    height = 6.4 * rows
+    top = 1.0 - (0.75 + 0.3 * int(np.ceil(len(handles) / 5))) / height  # room for the title and the map's legend
+    fig.suptitle("Greedy path of each final policy (first test episode; start ★, end ■)", y=1.0)
+    fig.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 1.0 - 0.4 / height), ncol=5)
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, top))
     return save_figure(fig, options.out_dir, "trajectories", options.formats)

@@ -64,7 +64,7 @@ def series_label(series: Series, all_series: list[Series]) -> str:
 
 def gap_label(gap: str) -> str:
     """Tick label of a gap level: the one-family presets as ``map only`` and so on."""
-    return f"{gap.removeprefix('strong_')}\nonly" if gap.startswith("strong_") else gap
+    return f"{gap.removeprefix('strong_')} only" if gap.startswith("strong_") else gap
 
 
 def _points(ax: Axes, xs: list[float], values: list[list[float]], colour: str, marker: str, style: LineStyle) -> None:
@@ -186,7 +186,7 @@ def draw_transfer(outcomes: pd.DataFrame, options: PlotOptions, backend: str) ->
         for ax, title, label in zip(row, titles, labels, strict=True):
             ax.set_title(title, fontsize=10.5)
             ax.set_ylabel(label, fontsize=9.5)
-            ax.set_xticks(range(len(levels)), [gap_label(g) for g in levels], fontsize=8.5)
+            ax.set_xticks(range(len(levels)), [gap_label(g) for g in levels], fontsize=8.5, rotation=35, ha="right")
             ax.set_xlim(-0.5, len(levels) - 0.5)
             if "strong" in levels and any(g.startswith("strong_") for g in levels):
                 ax.axvline(levels.index("strong") + 0.5, color="0.6", linewidth=0.8, linestyle=":")
