@@ -18,6 +18,7 @@ import math
 import re
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any, TypeAlias
 
 import pandas as pd
 
@@ -59,27 +60,40 @@ def _series_name(mode: str, budget: int, full: int) -> str:
 def _series_rows(summary: pd.DataFrame) -> list[tuple[str, str, str, int, str]]:
     """(case, algo, mode, budget, label) of each row of a transfer table, in the summary's order."""
     keys = summary[["case", "algo", "mode", "train_episodes"]].drop_duplicates()
-    full = summary[summary["mode"] == "none"].groupby(["case", "algo"])["train_episodes"].max()
-    return [
-        (case, algo, mode, int(budget), _series_name(mode, int(budget), int(full.get((case, algo), budget))))
-        for case, algo, mode, budget in keys.itertuples(index=False)
-    ]
+    real = summary[summary["mode"] == "none"]
+    full = {(c, a): int(real.loc[(real["case"] == c) & (real["algo"] == a), "train_episodes"].max())
+            for c, a in zip(real["case"], real["algo"], strict=True)}  # fmt: skip
+    rows = []
+    for row in _records(keys):
+        case, algo, mode, budget = str(row["case"]), str(row["algo"]), str(row["mode"]), int(row["train_episodes"])
+        rows.append((case, algo, mode, budget, _series_name(mode, budget, full.get((case, algo), budget))))
+    return rows
 
 
-def _cells(summary: pd.DataFrame, cell: Callable[[pd.Series], str], optimum: str | None) -> str:
+Row: TypeAlias = dict[str, Any]  #: one CSV row as plain values
+
+
+def _records(table: pd.DataFrame) -> list[Row]:
+    return [{str(k): v for k, v in row.items()} for row in table.to_dict(orient="records")]
+
+
+def _cells(summary: pd.DataFrame, cell: Callable[[Row], str], optimum: str | None) -> str:
     levels = _levels(summary)
     rows = []
     for case, algo, mode, budget, label in _series_rows(summary):
         part = summary[(summary["case"] == case) & (summary["algo"] == algo) & (summary["mode"] == mode)
-                       & (summary["train_episodes"] == budget)].set_index("gap")  # fmt: skip
+                       & (summary["train_episodes"] == budget)]  # fmt: skip
+        by_gap = {row["gap"]: row for row in _records(part)}
         rows.append(
-            [case, ALGO_NAMES.get(algo, algo), label, *(cell(part.loc[g]) if g in part.index else "" for g in levels)]
+            [case, ALGO_NAMES.get(algo, algo), label, *(cell(by_gap[g]) if g in by_gap else "" for g in levels)]
         )
     if optimum is not None:
         for case in dict.fromkeys(summary["case"]):
-            means = summary[summary["case"] == case].groupby("gap")[optimum].mean()
-            rows.append([case, "", f"**the fields' {optimum.replace('_', ' ')}**",
-                         *(_number(means.get(g, math.nan)) for g in levels)])  # fmt: skip
+            part = summary[summary["case"] == case]
+            means = {g: float(part.loc[part["gap"] == g, optimum].mean()) for g in levels}
+            rows.append(
+                [case, "", f"**the fields' {optimum.replace('_', ' ')}**", *(_number(means[g]) for g in levels)]
+            )
     return _table(["case", "algorithm", "mode", *(_gap_header(g) for g in levels)], rows)
 
 
@@ -90,12 +104,10 @@ def transfer_reward(folder: Path, metric: str) -> str:
     return _cells(summary, lambda r: f"{_number(r[f'{metric}_mean'])} ± {_number(r[f'{metric}_std'])}", optimum)
 
 
-def _reach(row: pd.Series, which: str) -> str:
-    count = "reached" if which == "first" else "sustained"
-    episodes, minutes = ("episodes_to_optimum", "minutes_to_optimum") if which == "first" else (
-        "episodes_to_sustained", "minutes_to_sustained")  # fmt: skip
-    head = f"{int(row[count])}/{int(row['runs'])}"
-    return head if not row[count] else f"{head}, {_count(row[episodes])} ep, {_count(row[minutes])} min"
+def _reach(row: Row, which: str) -> str:
+    if which == "first":
+        return _reached(row, "reached", "episodes_to_optimum", "minutes_to_optimum")
+    return _reached(row, "sustained", "episodes_to_sustained", "minutes_to_sustained")
 
 
 def transfer_reaching(folder: Path, which: str) -> str:
@@ -109,9 +121,9 @@ def transfer_detection(folder: Path) -> str:
     levels = _levels(table)
     rows = []
     for case in dict.fromkeys(table["case"]):
-        part = table[table["case"] == case].set_index("gap")
+        by_gap = {row["gap"]: row for row in _records(table[table["case"] == case])}
         for what in ("precision", "recall"):
-            rows.append([case, what, *(_number(part.loc[g, what]) if g in part.index else "" for g in levels)])
+            rows.append([case, what, *(_number(by_gap[g][what]) if g in by_gap else "" for g in levels)])
     return _table(["case", "detector", *(_gap_header(g) for g in levels)], rows)
 
 
@@ -121,6 +133,15 @@ def _p(value: float) -> str:
     return f"{value:.2g}" if value >= 0.001 else f"{value:.1e}"
 
 
+def _test_cell(row: Row | None) -> str:
+    if row is None:
+        return ""
+    if not row["pairs"]:
+        return f"{row['mean_difference']:+.2f}; all {int(row['seeds'])} pairs equal"
+    text = f"{row['mean_difference']:+.2f}; p {_p(row['p_value'])}, Holm {_p(row['p_holm'])} ({int(row['pairs'])})"
+    return f"**{text}**" if row["p_holm"] <= 0.05 else text
+
+
 def transfer_tests(folder: Path, metric: str) -> str:
     """The paired tests of one metric: per algorithm x comparison (rows) and gap level (columns), the mean
     difference, the raw p and Holm's p over the metric's family (bold where Holm's p <= 0.05)."""
@@ -128,41 +149,35 @@ def transfer_tests(folder: Path, metric: str) -> str:
     tests = tests[tests["metric"] == metric]
     levels = _levels(tests)
     rows = []
-    for (algo, comparison), part in tests.groupby(["algo", "comparison"], sort=False):
-        part = part.set_index("gap")
-
-        def cell(gap: str, part: pd.DataFrame = part) -> str:
-            if gap not in part.index:
-                return ""
-            r = part.loc[gap]
-            text = f"{r['mean_difference']:+.2f}; p {_p(r['p_value'])}, Holm {_p(r['p_holm'])} ({int(r['pairs'])})"
-            return f"**{text}**" if r["p_holm"] <= 0.05 else text
-
-        rows.append([ALGO_NAMES.get(algo, algo), comparison, *(cell(g) for g in levels)])
+    for algo, comparison in dict.fromkeys(zip(tests["algo"], tests["comparison"], strict=True)):
+        part = tests[(tests["algo"] == algo) & (tests["comparison"] == comparison)]
+        by_gap = {row["gap"]: row for row in _records(part)}
+        rows.append([ALGO_NAMES.get(algo, algo), comparison, *(_test_cell(by_gap.get(g)) for g in levels)])
     return _table(["algorithm", "comparison (first > second)", *(_gap_header(g) for g in levels)], rows)
+
+
+def _reached(row: Row, count: str, episodes: str, minutes: str) -> str:
+    head = f"{int(row[count])}/{int(row['runs'])}"
+    return f"{head}, {_count(row[episodes])} ep, {_count(row[minutes])} min" if row[count] else head
+
+
+def _paper_row(row: Row) -> list[str]:
+    where = str(row["backend"]) + (f" ({row['variant']})" if row["variant"] else "")
+    return [
+        str(row["case"]), ALGO_NAMES.get(str(row["algo"]), str(row["algo"])), where, f"{row['train_episodes']:.0f}",
+        _reached(row, "reached_optimum", "episodes_to_optimum", "minutes_to_optimum"),
+        _reached(row, "sustained_optimum", "episodes_to_sustained", "minutes_to_sustained"),
+        f"{_number(row['test_reward_mean'])} ± {_number(row['test_reward_std'])}",
+        f"{_number(row['test_true_reward_mean'])} ± {_number(row['test_true_reward_std'])}",
+        _number(row["compute_s_per_episode"], 3), _number(row["exec_s_per_episode"], 1), _number(row["setup_s"], 1),
+    ]  # fmt: skip
 
 
 def paper_table(folder: Path) -> str:
     """The paper study per case x algorithm x backend (``summary.csv``): both ways of reaching the optimum, the
     test reward by the detector and by ground truth, and the clocks."""
     summary = pd.read_csv(folder / "summary.csv").fillna({"variant": ""})
-    rows = []
-    for r in summary.itertuples(index=False):
-        where = r.backend + (f" ({r.variant})" if r.variant else "")
-        first = f"{r.reached_optimum}/{r.runs}" + (
-            f", {_count(r.episodes_to_optimum)} ep, {_count(r.minutes_to_optimum)} min" if r.reached_optimum else ""
-        )
-        held = f"{r.sustained_optimum}/{r.runs}" + (
-            f", {_count(r.episodes_to_sustained)} ep, {_count(r.minutes_to_sustained)} min"
-            if r.sustained_optimum
-            else ""
-        )
-        rows.append([
-            r.case, ALGO_NAMES.get(r.algo, r.algo), where, f"{r.train_episodes:.0f}", first, held,
-            f"{_number(r.test_reward_mean)} ± {_number(r.test_reward_std)}",
-            f"{_number(r.test_true_reward_mean)} ± {_number(r.test_true_reward_std)}",
-            _number(r.compute_s_per_episode, 3), _number(r.exec_s_per_episode, 1), _number(r.setup_s, 1),
-        ])  # fmt: skip
+    rows = [_paper_row(row) for row in _records(summary)]
     header = ["case", "algorithm", "backend", "episodes", "first at the optimum: seeds, episodes, minutes",
               "sustained (3 in a row)", "test reward, detector", "test reward, ground truth", "compute s / episode",
               "execution s / episode", "set-up s"]  # fmt: skip

@@ -33,12 +33,12 @@ from sim2real.experiment.runformat.layout import (
     FIELD_RECORD,
     HYDRA_DIR,
     OVERRIDES_YAML,
+    SETUP_CSV,
     STEPS_CSV,
 )
 from sim2real.experiment.runformat.tables import TableError, read_table
 
-SETUP_CSV = "setup.csv"  #: the run's set-up clocks, one row per process (written by runs since set-up is measured)
-#: setup.csv columns the analysis reads (seconds of wall time)
+#: setup.csv columns the analysis reads (seconds of wall time; the file: one row per process that worked on the run)
 SETUP_READ = ("session", "setup_s", "compile_s")
 
 #: Columns that must hold numbers in every kept row (rows where they do not are dropped with a warning);

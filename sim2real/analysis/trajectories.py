@@ -46,7 +46,7 @@ def greedy_path(run: Run) -> tuple[np.ndarray, float] | None:
     moves = test[test["episode"] == episode].sort_values("t")
     use_truth = moves[["true_x", "true_y"]].notna().all().all()
     xy = moves[["true_x", "true_y"] if use_truth else ["est_x", "est_y"]].to_numpy(dtype=float)
-    start = np.asarray(run.config["case"]["start"], dtype=float)[None, :]
+    start = np.asarray(world_of(run).case.start, dtype=float)[None, :]  # the config holds only what differs
     return np.vstack([start, xy]), float(moves["reward"].sum())
 
 
