@@ -166,3 +166,27 @@ def test_greedy_path_falls_back_to_the_estimate_on_a_real_robot(tmp_path: Path) 
     test = run.steps[run.steps["phase"] == "test"].sort_values("t")
     assert np.allclose(points[1:], test[["est_x", "est_y"]].to_numpy())
     assert np.allclose(points[0], [0.5, 0.5])
+
+
+def test_a_gap_run_is_drawn_on_its_drawn_field() -> None:
+    import matplotlib.colors as mcolors
+    import matplotlib.pyplot as plt
+
+    from sim2real.analysis.trajectories import draw_arena
+    from sim2real.experiment.config.presets import preset
+    from sim2real.experiment.factory import build_arena_env
+
+    env = build_arena_env(
+        case="1v2", backend={**preset("backend", "twin"), "gap": {**preset("gap", "strong"), "seed": 1}}
+    )
+    record = {"gap_active": True, "field": env.backend.field.record()}
+    fig, ax = plt.subplots()
+    draw_arena(ax, env.world, record)
+    hatched = [p for p in ax.patches if p.get_hatch() == "///"]
+    missing = [p for p in ax.patches if not p.get_fill() and mcolors.same_color(p.get_edgecolor(), "#d62728")]
+    enemies = [p for p in ax.patches if p.get_fill() and mcolors.same_color(p.get_facecolor(), "black")]
+    assert len(hatched) == len(record["field"]["extra_boxes"]) == 2  # the boxes the map does not know
+    assert len(missing) == len(record["field"]["missing_obstacles"]) == 1  # the map obstacle that is not there
+    true_enemies = [np.asarray(c) for c in record["field"]["enemies"]]
+    assert [np.allclose(p.get_xy()[:4], c) for p, c in zip(enemies, true_enemies, strict=True)] == [True, True]
+    plt.close(fig)

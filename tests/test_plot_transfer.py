@@ -87,7 +87,12 @@ def test_the_figure_and_the_tables_are_written(study: Path, tmp_path: Path) -> N
     report = plot_directory(study, PlotOptions(out_dir=tmp_path), ("transfer",))
     written = sorted(p.name for p in report.written)
     names = ("detection.csv", "outcomes.csv", "summary.csv", "summary.md", "tests.csv")
-    assert written == ["transfer.png", *(f"transfer_{n}" for n in names)]
+    assert written == [
+        "transfer.png",
+        *(f"transfer_{n}" for n in names[:2]),
+        "transfer_paths.png",
+        *(f"transfer_{n}" for n in names[2:]),
+    ]
     table = pd.read_csv(tmp_path / "transfer_summary.csv")
     assert list(table["gap"].unique()) == ["none", "strong"] and len(table) == 8
     detection = pd.read_csv(tmp_path / "transfer_detection.csv").set_index("gap")

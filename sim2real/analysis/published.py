@@ -127,6 +127,22 @@ def transfer_detection(folder: Path) -> str:
     return _table(["case", "detector", *(_gap_header(g) for g in levels)], rows)
 
 
+def transfer_fields(folder: Path) -> str:
+    """What each gap level does to the fields (``transfer_outcomes.csv``, one field per seed): the range over the
+    fields of the detector's expected optimum and of the ground-truth optimum."""
+    outcomes = pd.read_csv(folder / "transfer_outcomes.csv")
+    fields = outcomes.drop_duplicates(subset=["case", "gap", "seed"])
+    rows = []
+    for case in dict.fromkeys(fields["case"]):
+        for gap in _levels(fields):
+            part = fields[(fields["case"] == case) & (fields["gap"] == gap)]
+            if part.empty:
+                continue
+            spans = [f"{_number(part[c].min())}-{_number(part[c].max())}" for c in ("expected_optimum", "true_optimum")]
+            rows.append([case, _gap_header(gap), str(len(part)), *spans])
+    return _table(["case", "gap", "fields", "the detector's expected optimum", "the ground-truth optimum"], rows)
+
+
 def _p(value: float) -> str:
     if isinstance(value, float) and math.isnan(value):
         return "–"
@@ -191,6 +207,7 @@ RENDERERS: dict[str, tuple[str, Callable[[Path], str]]] = {
     "transfer_sustained": ("transfer", lambda f: transfer_reaching(f, "sustained")),
     "transfer_first": ("transfer", lambda f: transfer_reaching(f, "first")),
     "transfer_detection": ("transfer", transfer_detection),
+    "transfer_fields": ("transfer", transfer_fields),
     "transfer_tests_truth": ("transfer", lambda f: transfer_tests(f, "true_reward")),
     "transfer_tests_detector": ("transfer", lambda f: transfer_tests(f, "reward")),
     "paper": ("paper", paper_table),

@@ -1,4 +1,5 @@
-"""``transfer.png``: each way of training for the real robot against the reality gap, and its tables.
+"""``transfer.png``: each way of training for the real robot against the reality gap, and its tables (and
+``transfer_paths.png``, :mod:`.transfer_paths`).
 
 One row per case x algorithm; x = the gap level (none, mild, strong, then the strong preset one family at a time).
 Columns:
@@ -33,6 +34,7 @@ from sim2real.analysis.groups import ALGO_ORDER, RunGroup
 from sim2real.analysis.options import FigureSkipped, PlotOptions
 from sim2real.analysis.style import algo_name, save_figure
 from sim2real.analysis.transfer import MODE_NAMES, MODES, gap_levels, target_runs, transfer_table, write_transfer_tables
+from sim2real.analysis.transfer_paths import make_transfer_paths
 
 LineStyle: TypeAlias = Literal["-", "--", "-.", ":"]
 #: (mode, short budget?) -> (colour, marker, line style)
@@ -205,4 +207,8 @@ def make_transfer(groups: list[RunGroup], options: PlotOptions, warn: list[str])
         raise FigureSkipped("no fine-tune or zero-shot runs (transfer.mode) to compare")
     outcomes = transfer_table(groups, options, warn)
     paths = draw_transfer(outcomes, options, runs[0].backend)
+    try:
+        paths += make_transfer_paths(runs, options)
+    except FigureSkipped as why:
+        warn.append(f"transfer_paths skipped: {why}")
     return paths + write_transfer_tables(outcomes, options.out_dir, options.sustain)
