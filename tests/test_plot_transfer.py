@@ -18,7 +18,8 @@ from sim2real.analysis.options import PlotOptions
 from sim2real.analysis.report import plot_directory
 from sim2real.analysis.runs import discover_runs
 from sim2real.analysis.stats import first_sustained, holm
-from sim2real.analysis.transfer import paired_tests_from_table, summary_rows, transfer_table
+from sim2real.analysis.transfer import summary_rows, transfer_table
+from sim2real.analysis.transfer_tests import paired_tests_from_table
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "transfer_study.py"
 

@@ -33,8 +33,18 @@ from matplotlib.transforms import blended_transform_factory
 from sim2real.analysis.groups import ALGO_ORDER, RunGroup
 from sim2real.analysis.options import FigureSkipped, PlotOptions
 from sim2real.analysis.style import algo_name, save_figure
-from sim2real.analysis.transfer import MODE_NAMES, MODES, gap_levels, target_runs, transfer_table, write_transfer_tables
+from sim2real.analysis.summary import markdown_table
+from sim2real.analysis.transfer import (
+    MODE_NAMES,
+    MODES,
+    detection_rows,
+    gap_levels,
+    summary_rows,
+    target_runs,
+    transfer_table,
+)
 from sim2real.analysis.transfer_paths import make_transfer_paths
+from sim2real.analysis.transfer_tests import paired_tests_from_table
 
 LineStyle: TypeAlias = Literal["-", "--", "-.", ":"]
 #: (mode, short budget?) -> (colour, marker, line style)
@@ -201,7 +211,7 @@ def draw_transfer(outcomes: pd.DataFrame, options: PlotOptions, backend: str) ->
 
 
 def make_transfer(groups: list[RunGroup], options: PlotOptions, warn: list[str]) -> list[Path]:
-    """Write ``transfer`` and the transfer tables (:func:`.transfer.write_transfer_tables`)."""
+    """Write ``transfer``, ``transfer_paths`` and the transfer tables (:func:`write_transfer_tables`)."""
     runs = target_runs(groups)
     if not runs:
         raise FigureSkipped("no fine-tune or zero-shot runs (transfer.mode) to compare")
@@ -212,3 +222,33 @@ def make_transfer(groups: list[RunGroup], options: PlotOptions, warn: list[str])
     except FigureSkipped as why:
         warn.append(f"transfer_paths skipped: {why}")
     return paths + write_transfer_tables(outcomes, options.out_dir, options.sustain)
+
+
+def write_transfer_tables(outcomes: pd.DataFrame, out_dir: Path, sustain: int) -> list[Path]:
+    """``transfer_outcomes.csv``, ``transfer_summary.csv``, ``transfer_detection.csv``, ``transfer_tests.csv``
+    and ``transfer_summary.md`` (the tables) in ``out_dir``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tables = {
+        "outcomes": outcomes,
+        "summary": summary_rows(outcomes),
+        "detection": detection_rows(outcomes),
+        "tests": paired_tests_from_table(outcomes),
+    }
+    paths = []
+    for name, table in tables.items():
+        paths.append(out_dir / f"transfer_{name}.csv")
+        table.to_csv(paths[-1], index=False, lineterminator="\n")
+    md = out_dir / "transfer_summary.md"
+    md.write_text(
+        "# Transfer summary\n\n"
+        "Per case x algorithm x mode x target budget x gap level. Test rewards: mean ± std over the runs (each the mean"
+        " of its test episodes), by the detector's count and by ground truth. Reached: runs whose training reward"
+        f" reached the field's optimum (`target`); sustained: the first of {sustain} consecutive episodes at it.\n\n"
+        + markdown_table(tables["summary"])
+        + "\n\n## The detector per gap level (every iteration of every run on the target)\n\n"
+        + markdown_table(tables["detection"])
+        + "\n\n## Paired tests (one-sided Wilcoxon signed-rank, exact, pairs = case x seed; Holm per metric)\n\n"
+        + markdown_table(tables["tests"])
+        + "\n"
+    )
+    return [*paths, md]
