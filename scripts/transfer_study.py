@@ -2,8 +2,9 @@
 """The sim-to-real transfer study: each way of training, against the reality gap taken apart, then its figures.
 
 For every algorithm (Deep PILCO, DQL), case (1v1, 1v2), gap level (``--gaps``: none, mild, strong, and the strong
-preset one family at a time: map, sensing, localisation, navigation) and seed, as ``sim2real-train -m`` multiruns
-through Hydra's joblib launcher (``--jobs`` in parallel):
+preset one family at a time: map, sensing, localisation, navigation) and seed, as ``sim2real-train -m`` sweeps
+through Hydra's joblib launcher (``--jobs`` in parallel), all run in this process so that the launcher's workers
+import once for the whole study (:class:`sim2real.apps.study.Study`):
 
 1. ``sim_<algo>``: trained on the simulator (``backend=sim``), the source of the transfers.
 2. ``real_<algo>``: real only, trained on the twin with the gap (``backend=twin gap=<level>``).
@@ -15,7 +16,8 @@ through Hydra's joblib launcher (``--jobs`` in parallel):
 Every twin job draws its field from its own seed (``backend.gap.seed=${seed}``), so the seeds average over fields
 as well as over learning, and the one-family presets of a seed draw the very components of its strong field.
 Then ``sim2real-plot <out>`` (``transfer.png``, the curves, ``transfer_*.csv``, ``transfer_summary.md``) and one
-JSON line per row of the transfer tables on stdout (``"table"``: summary, detection or tests), then the timing.
+JSON line per row of the transfer tables on stdout (``"table"``: summary, detection or tests), then the timing
+(wall and CPU seconds of this process and its workers; per stage in ``<out>/study_timing.jsonl``).
 
 Usage::
 
@@ -34,15 +36,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import shlex
-import subprocess
 import sys
-import time
 from datetime import datetime
 from pathlib import Path
 
-TRAIN = [sys.executable, "-c", "from sim2real.apps.train import main; main()"]
 ALGOS = ("pilco", "dqn")
 GAPS = "none,mild,strong,strong_map,strong_sensing,strong_localisation,strong_navigation"
 #: fine-tune settings per algorithm: Deep PILCO lets newer observations outweigh the source's (chosen on seeds 0-6)
@@ -129,25 +127,19 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
-def multirun(args: argparse.Namespace, stage: str, overrides: list[str]) -> list[str]:
-    """A ``sim2real-train -m`` command writing its jobs to ``<out>/<stage>/<job>``."""
+def common_overrides(args: argparse.Namespace) -> list[str]:
+    """What every stage's sweep shares: the job dir names, seeds, cases, tests, no progress bars."""
     return [
-        *TRAIN,
-        "-m",
-        "hydra/launcher=joblib",
-        f"hydra.launcher.n_jobs={args.jobs}",
-        f"hydra.sweep.dir={args.out / stage}",
         "hydra.sweep.subdir=${hydra.job.num}_${algo.name}_${case.name}_gap-${backend.gap.name}_s${seed}",
         f"seed=range({args.first_seed},{args.first_seed + args.seeds})",
         f"case={','.join(args.cases)}",
         f"eval.episodes={args.eval_episodes}",
         "output.progress=false",
-        *overrides,
     ]
 
 
-def stage_commands(args: argparse.Namespace) -> list[tuple[str, list[str]]]:
-    """(stage, command) in the order they run: the sources first, then the modes on the target."""
+def stage_overrides(args: argparse.Namespace) -> list[tuple[str, list[str]]]:
+    """(stage, its sweep's overrides) in the order they run: the sources first, then the modes on the target."""
     episodes = {"pilco": args.pilco_episodes, "dqn": args.dqn_episodes}
     finetune = {"pilco": args.pilco_finetune_episodes, "dqn": args.dqn_finetune_episodes}
     stages = [(f"sim_{a}", [f"algo={a}", "backend=sim", f"train.episodes={episodes[a]}"]) for a in args.algos]
@@ -159,19 +151,7 @@ def stage_commands(args: argparse.Namespace) -> list[tuple[str, list[str]]]:
             stages.append((f"realshort_{algo}", [*twin, f"train.episodes={finetune[algo]}"]))
         tuned = [*twin, "transfer.mode=finetune", source, f"train.episodes={finetune[algo]}", *FINETUNE_EXTRA[algo]]
         stages += [(f"finetune_{algo}", tuned), (f"zeroshot_{algo}", [*twin, "transfer.mode=zero_shot", source])]
-    return [(stage, multirun(args, stage, overrides)) for stage, overrides in stages]
-
-
-def run_command(command: list[str], dry_run: bool, log: Path) -> int:
-    """Run one command with its output to ``log``; return its exit status."""
-    shown = ["sim2real-train", *command[len(TRAIN) :]] if command[: len(TRAIN)] == TRAIN else command
-    print("$", shlex.join(shown), flush=True)
-    if dry_run:
-        return 0
-    log.parent.mkdir(parents=True, exist_ok=True)
-    with log.open("w") as handle:
-        env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-        return subprocess.run(command, env=env, stdout=handle, stderr=subprocess.STDOUT, check=False).returncode
+    return [(stage, [*common_overrides(args), *overrides]) for stage, overrides in stages]
 
 
 def summarize(out: Path) -> int:
@@ -199,30 +179,24 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     if args.summarize:
         return summarize(args.out)
-    started_wall, started_cpu = time.perf_counter(), _children_cpu()
-    failures, stages = [], {}
-    for stage, command in stage_commands(args):
-        stage_start, stage_cpu = time.perf_counter(), _children_cpu()
-        if run_command(command, args.dry_run, args.out / "logs" / f"{stage}.log"):
-            failures.append(f"{stage} (log {args.out / 'logs' / f'{stage}.log'})")
-        stages[stage] = {"wall_s": round(time.perf_counter() - stage_start, 1),
-                         "cpu_s": round(_children_cpu() - stage_cpu, 1)}  # fmt: skip
-        print(f"[{stage}] {stages[stage]['wall_s']:.0f} s wall, {stages[stage]['cpu_s']:.0f} s CPU", flush=True)
-    if not args.dry_run and summarize(args.out):
+    from sim2real.apps.study import Study
+
+    study = Study(out=args.out, jobs=args.jobs, dry_run=args.dry_run)  # one process: its workers stay warm
+    try:
+        failures = [stage for stage, overrides in stage_overrides(args) if study.stage(stage, overrides)]
+    finally:
+        study.close()
+    if not args.dry_run and study.step("plots", lambda: summarize(args.out)):
         failures.append("plots")
-    wall, cpu = time.perf_counter() - started_wall, _children_cpu() - started_cpu
-    timing = {"wall_s": round(wall, 1), "cpu_s": round(cpu, 1), "jobs": args.jobs, "seeds": args.seeds,
-              "first_seed": args.first_seed, "gaps": args.gaps, "out": str(args.out), "stages": stages}  # fmt: skip
+    total = study.total()
+    if not args.dry_run:
+        print(f"study timing: {study.write_timing()}")
+    timing = {"wall_s": round(total.wall_s, 1), "cpu_s": round(total.cpu_s, 1), "jobs": args.jobs, "seeds": args.seeds,
+              "first_seed": args.first_seed, "gaps": args.gaps, "out": str(args.out)}  # fmt: skip
     print(json.dumps(timing))
     if failures:
         print(f"failed stages: {', '.join(failures)}", file=sys.stderr)
     return 1 if failures else 0
-
-
-def _children_cpu() -> float:
-    """CPU seconds (user + system) of this process and its finished children."""
-    t = os.times()
-    return t.user + t.system + t.children_user + t.children_system
 
 
 if __name__ == "__main__":
