@@ -15,7 +15,8 @@ import once for the whole study (:class:`sim2real.apps.study.Study`):
 
 Every twin job draws its field from its own seed (``backend.gap.seed=${seed}``), so the seeds average over fields
 as well as over learning, and the one-family presets of a seed draw the very components of its strong field.
-Then ``sim2real-plot <out>`` (``transfer.png``, the curves, ``transfer_*.csv``, ``transfer_summary.md``) and one
+Then ``sim2real-plot <out> --figures transfer,summary`` (``transfer.png``, ``transfer_paths.png``, ``transfer_*.csv``,
+``transfer_summary.md``, ``summary.md``, ``runs.csv``) and one
 JSON line per row of the transfer tables on stdout (``"table"``: summary, detection or tests), then the timing
 (wall and CPU seconds of this process and its workers; per stage in ``<out>/study_timing.jsonl``).
 
@@ -155,12 +156,13 @@ def stage_overrides(args: argparse.Namespace) -> list[tuple[str, list[str]]]:
 
 
 def summarize(out: Path) -> int:
-    """``sim2real-plot <out>`` into ``<out>/plots`` and one JSON line per row of the transfer tables."""
+    """``sim2real-plot <out> --figures transfer,summary`` into ``<out>/plots`` (the other figures: run
+    ``sim2real-plot`` on the study yourself) and one JSON line per row of the transfer tables."""
     import pandas as pd
 
     from sim2real.apps.plot import main as plot_main
 
-    plot = ["sim2real-plot", str(out), "--out", str(out / "plots"), "--formats", "png", "-q"]
+    plot = ["sim2real-plot", str(out), "--out", str(out / "plots"), "--figures", "transfer,summary", "-q"]
     print("$", shlex.join(plot), flush=True)
     if plot_main(plot[1:]):
         return 1
