@@ -10,12 +10,13 @@ rebuilt from them.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from sim2real.agents.pilco.task import PilcoTask
+from sim2real.agents.pilco.spec import PilcoSpec
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -29,10 +30,19 @@ class RecordedSteps:
     detected: np.ndarray  #: enemies detected after the move (N_E, int)
     reward: np.ndarray  #: reward of the move
 
+    @classmethod
+    def from_columns(cls, columns: Mapping[str, np.ndarray]) -> RecordedSteps:
+        """From a steps table's columns (``RecordedRun.steps``: the run format's column names)."""
+        ints, floats = ("episode", "action", "detected"), ("est_x", "est_y", "reward")
+        return cls(
+            **{name: np.asarray(columns[name], dtype=np.int64) for name in ints},
+            **{name: np.asarray(columns[name], dtype=np.float32) for name in floats},
+        )
+
 
 def seed_episodes(
     *,
-    task: PilcoTask,
+    task: PilcoSpec,
     state_format: str,
     agent_state: dict[str, Any] | None,
     steps: RecordedSteps | None,
@@ -54,7 +64,7 @@ def seed_episodes(
     return episodes_from_steps(steps, task), None
 
 
-def episodes_from_steps(steps: RecordedSteps, task: PilcoTask) -> list[dict[str, np.ndarray]]:
+def episodes_from_steps(steps: RecordedSteps, task: PilcoSpec) -> list[dict[str, np.ndarray]]:
     """Rebuild arena transitions from recorded train steps: obs = [est_x, est_y, -1 x slots, detected]."""
     if task.start_observation is None:
         raise ValueError("this task has no nominal start observation, so recorded steps cannot be rebuilt")
