@@ -226,7 +226,8 @@ def make_trajectories(groups: list[RunGroup], options: PlotOptions, warn: list[s
     slots = sorted({(g.key.case, g.key.backend) for g in chosen}, key=lambda s: (s[0], backend_order(s[1])))
     cols = min(2, len(slots))
     rows = int(np.ceil(len(slots) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(7.6 * cols, 6.4 * rows), squeeze=False)
+    # constrained layout keeps each panel's legend (below it) clear of the next row's title, with equal aspect
+    fig, axes = plt.subplots(rows, cols, figsize=(7.6 * cols, 6.0 * rows + 1.0), squeeze=False, layout="constrained")
     fields = False
     for ax, (case, backend) in zip(axes.flat, slots, strict=False):
         in_slot = [g for g in chosen if (g.key.case, g.key.backend) == (case, backend)]
@@ -237,10 +238,6 @@ def make_trajectories(groups: list[RunGroup], options: PlotOptions, warn: list[s
             ax.set_axis_off()
     for ax in list(axes.flat)[len(slots) :]:
         ax.set_axis_off()
-    handles = _arena_handles(fields)
-    height = 6.4 * rows
-    top = 1.0 - (0.75 + 0.3 * int(np.ceil(len(handles) / 5))) / height  # room for the title and the map's legend
-    fig.suptitle("Greedy path of each final policy (first test episode; start ★, end ■)", y=1.0)
-    fig.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 1.0 - 0.4 / height), ncol=5)
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, top))
+    fig.suptitle("Greedy path of each final policy (first test episode; start ★, end ■)")
+    fig.legend(handles=_arena_handles(fields), loc="outside lower center", ncol=5)
     return save_figure(fig, options.out_dir, "trajectories", options.formats)
