@@ -68,12 +68,6 @@ def _style(series: Series, all_series: list[Series]) -> tuple[str, str, LineStyl
     return SERIES_STYLE.get((mode, mode == "none" and budget < full), ("0.4", "D", "-"))
 
 
-def series_label(series: Series, all_series: list[Series]) -> str:
-    """``real only (20 target episodes)``; zero-shot without a budget."""
-    mode, budget = series
-    return MODE_NAMES[mode] if mode == "zero_shot" else f"{MODE_NAMES[mode]}, {budget} target episodes"
-
-
 def gap_label(gap: str) -> str:
     """Tick label of a gap level: the one-family presets as ``map only`` and so on."""
     return f"{gap.removeprefix('strong_')} only" if gap.startswith("strong_") else gap
@@ -162,12 +156,28 @@ def _cost_axes(axes: tuple[Axes, Axes], part: pd.DataFrame) -> None:
         ax.yaxis.set_minor_formatter(NullFormatter())
 
 
+def _legend_label(mode: str, short: bool, budgets: dict[str, int]) -> str:
+    """``real only (Deep PILCO 20, DQL 300 target episodes)``: one entry per style, each algorithm's budget named
+    (a style means the same for every algorithm: its full budget, or real only at the fine-tune's)."""
+    name = "real only at the fine-tune's budget" if short else MODE_NAMES[mode]
+    if mode == "zero_shot":
+        return name
+    per_algo = ", ".join(f"{algo_name(a)} {b}" for a, b in budgets.items())
+    return f"{name} ({per_algo} target episodes)"
+
+
 def _legend(outcomes: pd.DataFrame, sustain: int) -> list[Line2D]:
-    series = _series(outcomes)
+    styles: dict[tuple[str, bool], dict[str, int]] = {}  # the rows' styles, each algorithm's budget drawn in it
+    for algo in sorted(outcomes["algo"].unique(), key=lambda a: (ALGO_ORDER.get(a, 9), a)):
+        series = _series(outcomes[outcomes["algo"] == algo])
+        for mode, budget in series:
+            full = max(b for m, b in series if m == mode)
+            styles.setdefault((mode, mode == "none" and budget < full), {})[algo] = budget
     handles = []
-    for key in series:
-        colour, marker, style = _style(key, series)
-        handles.append(Line2D([], [], color=colour, marker=marker, linestyle=style, label=series_label(key, series)))
+    for (mode, short), budgets in sorted(styles.items(), key=lambda kv: (MODES.index(kv[0][0]), kv[0][1])):
+        colour, marker, style = SERIES_STYLE.get((mode, short), ("0.4", "D", "-"))
+        label = _legend_label(mode, short, budgets)
+        handles.append(Line2D([], [], color=colour, marker=marker, linestyle=style, label=label))
     handles += [
         Line2D([], [], color="black", linestyle="--", label="the fields' optimum of that reward (mean)"),
         Line2D([], [], color="0.3", marker="o", markerfacecolor="none", linestyle="none",
