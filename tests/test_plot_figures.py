@@ -24,7 +24,7 @@ from sim2real.apps.plot import main
 
 FIGURE_FILES = [
     "curves_1v1.png", "curves_1v2.png", "lr_sweep.png", "test_rewards.png", "sim_vs_real.png", "trajectories.png",
-    "summary.csv", "summary.md",
+    "runs.csv", "summary.csv", "detection.csv", "summary.md",
 ]  # fmt: skip
 
 
@@ -121,7 +121,8 @@ def test_absent_data_skips_figures_with_a_note(tmp_path: Path) -> None:
         (run_dir / "steps.csv").unlink()
     report = plot_directory(runs, PlotOptions(out_dir=tmp_path / "plots"))
     assert set(report.skipped) == {"lr_sweep", "test_rewards", "trajectories", "transfer"}
-    assert sorted(p.name for p in report.written) == ["curves_1v1.png", "sim_vs_real.png", "summary.csv", "summary.md"]
+    written = sorted(p.name for p in report.written)
+    assert written == ["curves_1v1.png", "detection.csv", "runs.csv", "sim_vs_real.png", "summary.csv", "summary.md"]
     assert "test_rewards skipped: no test episodes" in (tmp_path / "plots" / "summary.md").read_text()
 
 
@@ -165,3 +166,27 @@ def test_greedy_path_falls_back_to_the_estimate_on_a_real_robot(tmp_path: Path) 
     test = run.steps[run.steps["phase"] == "test"].sort_values("t")
     assert np.allclose(points[1:], test[["est_x", "est_y"]].to_numpy())
     assert np.allclose(points[0], [0.5, 0.5])
+
+
+def test_a_gap_run_is_drawn_on_its_drawn_field() -> None:
+    import matplotlib.colors as mcolors
+    import matplotlib.pyplot as plt
+
+    from sim2real.analysis.trajectories import draw_arena
+    from sim2real.experiment.config.presets import preset
+    from sim2real.experiment.factory import build_arena_env
+
+    env = build_arena_env(
+        case="1v2", backend={**preset("backend", "twin"), "gap": {**preset("gap", "strong"), "seed": 1}}
+    )
+    record = {"gap_active": True, "field": env.backend.field.record()}
+    fig, ax = plt.subplots()
+    draw_arena(ax, env.world, record)
+    hatched = [p for p in ax.patches if p.get_hatch() == "///"]
+    missing = [p for p in ax.patches if not p.get_fill() and mcolors.same_color(p.get_edgecolor(), "#d62728")]
+    enemies = [p for p in ax.patches if p.get_fill() and mcolors.same_color(p.get_facecolor(), "black")]
+    assert len(hatched) == len(record["field"]["extra_boxes"]) == 2  # the boxes the map does not know
+    assert len(missing) == len(record["field"]["missing_obstacles"]) == 1  # the map obstacle that is not there
+    true_enemies = [np.asarray(c) for c in record["field"]["enemies"]]
+    assert [np.allclose(p.get_xy()[:4], c) for p, c in zip(enemies, true_enemies, strict=True)] == [True, True]
+    plt.close(fig)

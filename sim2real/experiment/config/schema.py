@@ -61,9 +61,16 @@ class OutputSection:
 
     progress: bool = True  #: a tqdm bar over episodes when stderr is a terminal, plain lines otherwise
     log_every: int = 10  #: without a bar, a plain progress line every N episodes (and the last); 0: none
+    #: simulated backends: at least this many seconds of wall clock between checkpoints (0: after every episode);
+    #: a robot's run checkpoints after every episode whatever this says, and every run after its first episode and
+    #: at the end of each phase. A stop cuts the files back to the last checkpoint; resume runs the episodes after
+    #: it again, to the same rows. Studies set 30: a DQL checkpoint (its whole replay buffer) costs about 14 ms of
+    #: CPU and 60 ms of wall clock per episode
+    checkpoint_every_s: float = 0.0
 
     def __post_init__(self) -> None:
         non_negative("output.log_every", self.log_every)
+        non_negative("output.checkpoint_every_s", self.checkpoint_every_s)
 
 
 class TransferMode(StrEnum):
@@ -125,6 +132,9 @@ class TrainConfig:
     train: TrainSection = field(default_factory=TrainSection)
     eval: EvalSection = field(default_factory=EvalSection)
     resume: str | None = None  #: a run dir to continue (``sim2real-train resume=<run dir>``)
+    #: set the run up and compile what it compiles (Deep PILCO's rollout, into ``algo.compile_cache``), then stop
+    #: without running an episode or keeping a run dir: warms the compile cache once (``make warm``)
+    compile_only: bool = False
     output: OutputSection = field(default_factory=OutputSection)
     torch_threads: int = 1  #: torch.set_num_threads; 1 is fastest for these tiny networks
     #: torch.set_flush_denormal: trained networks produce denormal floats, which slow Deep PILCO's fits on x86
