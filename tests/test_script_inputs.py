@@ -86,3 +86,20 @@ def test_bench_launchers_compare_refuses_folders_without_jobs(tmp_path, capsys) 
     (tmp_path / "b").mkdir()
     assert exit_code(script("bench_launchers").main, ["--compare", str(tmp_path / "a"), str(tmp_path / "b")]) == 2
     assert "holds no sweep jobs" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("name", "argv", "message"),
+    [
+        ("bench_pilco_steps", ["--steps", "0"], "--steps must be at least 1, got 0"),
+        ("bench_pilco_steps", ["--batch", "-5"], "--batch must be at least 1, got -5"),
+        ("bench_pilco_steps", ["--dropout", "nan"], "--dropout must be in [0, 1), got nan"),
+        ("bench_pilco_steps", ["--max-segment", "0"], "--max-segment: must be at least 1, got 0"),
+        ("bench_pilco_steps", ["--discrete", "1"], "--discrete is 0 (a box) or >= 2"),
+        ("bench_pilco", ["--episodes", "-1"], "--episodes must be at least 1, got -1"),
+        ("bench_pilco", ["--jobs", "0"], "--jobs must be at least 1, got 0"),
+    ],
+)
+def test_deep_pilco_benchmarks_refuse_bad_counts(name: str, argv: list[str], message: str, capsys) -> None:
+    assert exit_code(script(name).main, argv) == 2
+    assert message in capsys.readouterr().err
