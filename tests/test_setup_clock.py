@@ -65,6 +65,8 @@ def test_a_cold_inductor_compile_is_set_up_time_and_the_next_run_loads_it(train_
     """Inductor into an empty cache (a cold compile), then the same shapes again (warm: loaded from that cache)."""
     if not compiled.compiler_available():
         pytest.skip("torch.compile needs a C++ compiler")
+    from torch._inductor.utils import clear_caches
+
     torch._dynamo.reset()
     cache = tmp_path / "cache"
     assert train_cli([*TINY, f"algo.compile_cache={cache}", f"hydra.run.dir={tmp_path / 'cold'}"]) == 0
@@ -74,6 +76,12 @@ def test_a_cold_inductor_compile_is_set_up_time_and_the_next_run_loads_it(train_
     assert train_cli([*TINY, f"algo.compile_cache={cache}", f"hydra.run.dir={tmp_path / 'warm'}"]) == 0
     warm = _check_clean_clocks(tmp_path / "warm", "warm")
     assert warm["compile_cpu_s"] < cold["compile_cpu_s"]
+    for library in cache.rglob("*.so"):  # cache entries without their libraries: rebuilt, so a cold compile
+        library.unlink()
+    torch._dynamo.reset()
+    clear_caches()  # and the libraries this process loaded, as in a new process
+    assert train_cli([*TINY, f"algo.compile_cache={cache}", f"hydra.run.dir={tmp_path / 'rebuilt'}"]) == 0
+    _check_clean_clocks(tmp_path / "rebuilt", "cold")
     torch._dynamo.reset()
 
 

@@ -91,12 +91,22 @@ def use_compile_cache(path: Path) -> Path:
 
 
 def _cache_counts() -> tuple[int, int]:
-    """(cache misses, cache hits) of inductor's FX graph cache and AOT autograd's cache so far in this process."""
+    """(graphs compiled anew, graphs found) in inductor's FX graph cache and AOT autograd's cache so far in this
+    process: a miss, a bypass (a graph the cache cannot hold) or a guard miss compiles anew."""
     from torch._dynamo.utils import counters
 
     inductor, aot = counters["inductor"], counters["aot_autograd"]
-    misses = inductor["fxgraph_cache_miss"] + aot["autograd_cache_miss"]
-    return misses, inductor["fxgraph_cache_hit"] + aot["autograd_cache_hit"]
+    anew = sum(inductor[f"fxgraph_cache_{k}"] for k in ("miss", "bypass")) + sum(
+        aot[f"autograd_cache_{k}"] for k in ("miss", "bypass", "guard_miss")
+    )
+    return anew, inductor["fxgraph_cache_hit"] + aot["autograd_cache_hit"]
+
+
+def _libraries(cache: Path) -> int:
+    """Compiled libraries (``*.so``) in the cache dir: a compile that adds one built code with the C++ compiler,
+    whatever the caches' counters say (an entry found without its library, e.g. in a cache dir that another process
+    was writing, is rebuilt)."""
+    return sum(1 for _ in cache.rglob("*.so"))
 
 
 def compiled_graphs() -> int:
@@ -139,6 +149,7 @@ class RolloutRunner:
             what = f"seconds if this run's shapes are in the cache, else about {COLD_COMPILE_CPU_S} s of CPU"
         log.info("compiling the Deep PILCO rollout: %s; cached in %s", what, cache)
         misses, hits = _cache_counts()
+        libraries = _libraries(cache)
         wall, cpu = time.perf_counter(), process_cpu_s()
         for params in populations:
             with torch.set_grad_enabled(grad):
@@ -149,7 +160,8 @@ class RolloutRunner:
         if not self.enabled:  # auto fell back to eager (evaluate logged why)
             return Preparation()
         new_misses, new_hits = _cache_counts()
-        state: CompileCache = "cold" if new_misses > misses or new_hits == hits else "warm"
+        built = _libraries(cache) > libraries
+        state: CompileCache = "cold" if new_misses > misses or new_hits == hits or built else "warm"
         how = "compiled anew and cached" if state == "cold" else "loaded from the cache"
         log.info("compiled the Deep PILCO rollout in %.1f s (%.1f s of CPU; %s in %s)", wall, cpu, how, cache)
         return Preparation(compile_s=wall, compile_cpu_s=cpu, compile_cache=state)
