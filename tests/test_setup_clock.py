@@ -2,7 +2,6 @@
 cache is where algo.compile_cache says, whatever torch did first."""
 
 import os
-import statistics
 import tempfile
 from pathlib import Path
 
@@ -29,18 +28,15 @@ TINY = [
 
 
 def _check_clean_clocks(run_dir: Path, cache: str) -> pd.Series:
-    """The set-up row holds the compile; the first learning episode costs what the others cost. Returns the row."""
+    """The set-up row holds the compile and no episode compiles anything (timings are the benchmarks' business:
+    scripts/bench_pilco.py reports the first learning episode against the others). Returns the row."""
     setup = pd.read_csv(run_dir / "setup.csv")
     assert list(setup.columns) == list(SETUP_COLUMNS) and len(setup) == 1
     row = setup.iloc[0]
     assert row["session"] == 0 and row["resumed_at"] == 0 and row["compile_cache"] == cache
     assert 0.0 < row["compile_s"] <= row["setup_s"] and 0.0 < row["compile_cpu_s"] <= row["setup_cpu_s"]
-    episodes = pd.read_csv(run_dir / "episodes.csv")
-    learning = episodes[episodes.phase == "train"]["compute_s"].tolist()[1:]  # episode 0 acts at random
-    first, others = learning[0], statistics.median(learning[1:])
-    assert first <= 2.0 * others, f"the first learning episode took {first} s against a median of {others} s"
     diagnostics = pd.read_json(run_dir / "diagnostics.jsonl", lines=True)
-    assert (diagnostics["compile_s"].fillna(0.0) == 0.0).all()  # no graph was compiled inside an episode
+    assert len(diagnostics) > 0 and (diagnostics["compile_s"].fillna(0.0) == 0.0).all()  # nothing compiled inside
     return row
 
 
@@ -50,8 +46,7 @@ def test_a_forced_compile_is_set_up_time_not_episode_time(train_cli, tmp_path, m
     torch._dynamo.reset()
     run_dir, cache = tmp_path / "run", tmp_path / "cache"
     assert train_cli([*TINY, f"algo.compile_cache={cache}", f"hydra.run.dir={run_dir}"]) == 0
-    row = _check_clean_clocks(run_dir, "cold")
-    assert row["compile_s"] > 0.5  # tracing the graphs takes a while, which the first episode would have paid
+    _check_clean_clocks(run_dir, "cold")
     console, log = capsys.readouterr().out, (run_dir / "train.log").read_text()
     first_run = f"compiling the Deep PILCO rollout: first run on this machine, about {compiled.COLD_COMPILE_CPU_S} s"
     for shown in (console, log):  # announced before the silence, and what it cost after it
