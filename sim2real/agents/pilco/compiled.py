@@ -43,8 +43,8 @@ log = logging.getLogger(__name__)
 #: (8,700) compile, the smoke-test settings (50-240 per episode) stay eager
 AUTO_MIN_STEPS_PER_EPISODE = 500
 
-#: what a cold compile of the arena's default rollout costs on one core, CPU s (the announcement quotes it;
-#: measured 34.7 and 40.3 s on a shared 2-core machine, ``make warm`` into an empty cache)
+#: what a cold compile of the arena's default rollout costs on one core, CPU s (the announcement quotes it; the
+#: measurements behind it are in the Deep PILCO results page, step costs)
 COLD_COMPILE_CPU_S = 35
 #: torch.compile's backend: ``inductor`` generates C++ kernels; ``aot_eager`` traces the same graphs (forward and
 #: backward) without generating code, in seconds (what the tests use where the compiler itself is not the point)
@@ -195,7 +195,7 @@ class RolloutRunner:
     def _compiled(self):
         if self._segment is None:
             use_compile_cache(self.cache_path)
-            # a C++ wrapper around the kernels: the Python one cost ~1 us per op (measured: 5.1 -> 4.2 ms per step)
+            # a C++ wrapper around the kernels: cheaper per step and to compile than the Python one (Deep PILCO results)
             options: dict[str, Any] | None = dict(INDUCTOR_OPTIONS) if self.backend == "inductor" else None
             self._segment = torch.compile(
                 rollout_segment, fullgraph=True, dynamic=False, backend=self.backend, options=options

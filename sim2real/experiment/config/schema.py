@@ -64,8 +64,8 @@ class OutputSection:
     #: simulated backends: at least this many seconds of wall clock between checkpoints (0: after every episode);
     #: a robot's run checkpoints after every episode whatever this says, and every run after its first episode and
     #: at the end of each phase. A stop cuts the files back to the last checkpoint; resume runs the episodes after
-    #: it again, to the same rows. Studies set 30: a DQL checkpoint (its whole replay buffer) costs about 14 ms of
-    #: CPU and 60 ms of wall clock per episode
+    #: it again, to the same rows. Studies set 30: a DQL checkpoint holds its whole replay buffer, and writing one
+    #: after every episode is a large share of a simulated DQL run's time (measured in the throughput results)
     checkpoint_every_s: float = 0.0
 
     def __post_init__(self) -> None:
