@@ -3,8 +3,8 @@
 
 1. ``sim2real-plot <paper study> --out docs/figures`` (the paper's figures, ``runs.csv``, ``summary.csv``, ...);
 2. ``sim2real-plot <transfer study> --out docs/figures/transfer`` (``transfer.png``, ``transfer_*.csv``, ...);
-3. every generated table region of ``docs/results/*.md`` (``<!-- generated: NAME -->`` ... ``<!-- end generated
-   -->``) rewritten from those CSVs (:mod:`sim2real.analysis.published`).
+3. every generated table region of ``README.md`` and ``docs/**/*.md`` (``<!-- generated: NAME -->`` ...
+   ``<!-- end generated -->``) rewritten from those CSVs (:mod:`sim2real.analysis.published`).
 
 The prose around the tables is written by hand; ``tests/test_published_results.py`` checks that every table in
 the pages matches the shipped CSVs and that the published p-values recompute from the per-seed outcomes.
@@ -24,7 +24,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 FIGURES = ROOT / "docs" / "figures"
 FOLDERS = {"paper": FIGURES, "transfer": FIGURES / "transfer"}
-PAGES = sorted((ROOT / "docs").rglob("*.md"))
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,5 +1,5 @@
-"""The published results recompute from the shipped per-seed CSVs: every table in the results pages, the summary
-tables and the paired tests' p-values (with Holm's correction) of the transfer study."""
+"""The published results recompute from the shipped per-seed CSVs: every generated table of the README and the
+results pages, the summary tables and the paired tests' p-values (with Holm's correction) of the transfer study."""
 
 from __future__ import annotations
 
@@ -18,7 +18,11 @@ from sim2real.analysis.transfer_tests import paired_tests_from_table
 ROOT = Path(__file__).resolve().parents[1]
 FIGURES = ROOT / "docs" / "figures"
 FOLDERS = {"paper": FIGURES, "transfer": FIGURES / "transfer"}
-PAGES = [page for page in sorted((ROOT / "docs").rglob("*.md")) if regions(page.read_text(encoding="utf-8"))]
+PAGES = [
+    page
+    for page in [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+    if regions(page.read_text(encoding="utf-8"))
+]
 
 
 def test_the_results_pages_hold_generated_tables():

@@ -200,6 +200,73 @@ def paper_table(folder: Path) -> str:
     return _table(header, rows)
 
 
+#: the paper's own figures beside each headline row (Huang et al.: real robot, Deep PILCO against DQL)
+PAPER_HEADLINES = {
+    "1v1": "11 vs ~90 episodes (real)",
+    "1v2": "~15 vs not within 400",
+    "minutes": "under 1 h (Deep PILCO)",
+    "compute": "~60 s vs ~3 s",
+    "test": "Deep PILCO above DQL",
+}
+
+
+def _headline_group(summary: pd.DataFrame, algo: str, case: str) -> dict[str, Row]:
+    """backend -> the main-grid row of ``algo`` on ``case`` (DQL: its preset's learning rate)."""
+    part = summary[(summary["algo"] == algo) & (summary["case"] == case)]
+    part = part[part["variant"].isin(["", "lr=0.001"])]
+    return {str(row["backend"]): row for row in _records(part)}
+
+
+def _sim_twin(rows: dict[str, Row], cell: Callable[[Row], str]) -> str:
+    cells = [cell(rows[b]) if b in rows else "not run" for b in ("sim", "twin")]
+    return " / ".join(cells)
+
+
+def _episodes(count: str, episodes: str) -> Callable[[Row], str]:
+    def cell(row: Row) -> str:
+        if not row[count]:
+            return f"never (0 of {int(row['runs'])})"
+        mean = _count(row[episodes])
+        return mean if row[count] == row["runs"] else f"{mean} ({int(row[count])} of {int(row['runs'])})"
+
+    return cell
+
+
+def headline_table(folder: Path) -> str:
+    """The README's headline: Deep PILCO against DQL on the paper study's main grid (``summary.csv``), sim / twin
+    per cell, means over the seeds that reached the optimum (how many, where not all), beside the paper."""
+    summary = pd.read_csv(folder / "summary.csv").fillna({"variant": ""})
+    algos = [a for a in ("pilco", "dqn") if a in set(summary["algo"])]
+    groups = {(a, c): _headline_group(summary, a, c) for a in algos for c in ("1v1", "1v2")}
+
+    def budget(algo: str) -> str:
+        episodes = {
+            int(r["train_episodes"]) for rows in (groups[algo, "1v1"], groups[algo, "1v2"]) for r in rows.values()
+        }
+        return "/".join(str(e) for e in sorted(episodes))
+
+    def row(label: str, case: str, cell: Callable[[Row], str], paper: str) -> list[str]:
+        return [label, *(_sim_twin(groups[a, case], cell) for a in algos), paper]
+
+    rows = [
+        row("episodes to the optimum, 1v1 (sim / twin)", "1v1", _episodes("reached_optimum", "episodes_to_optimum"),
+            PAPER_HEADLINES["1v1"]),
+        row("the same, sustained (3 in a row)", "1v1", _episodes("sustained_optimum", "episodes_to_sustained"), ""),
+        row("episodes to the optimum, 1v2 (sim / twin)", "1v2", _episodes("reached_optimum", "episodes_to_optimum"),
+            PAPER_HEADLINES["1v2"]),
+        row("the same, sustained (3 in a row)", "1v2", _episodes("sustained_optimum", "episodes_to_sustained"), ""),
+        row("minutes to the optimum, 1v2 (compute + execution)", "1v2",
+            lambda r: _count(r["minutes_to_optimum"]) if r["reached_optimum"] else "never", PAPER_HEADLINES["minutes"]),
+        row("computation per training episode, 1v2 (s)", "1v2", lambda r: _number(r["compute_s_per_episode"], 2),
+            PAPER_HEADLINES["compute"]),
+        row("final test reward, 1v2: detector, ground truth", "1v2",
+            lambda r: f"{_number(r['test_reward_mean'], 1)}, {_number(r['test_true_reward_mean'], 1)}",
+            PAPER_HEADLINES["test"]),
+    ]  # fmt: skip
+    header = ["", *(f"{ALGO_NAMES[a]} ({budget(a)} episodes)" for a in algos), "the paper"]
+    return _table(header, rows)
+
+
 #: region name -> (CSV folder key, renderer)
 RENDERERS: dict[str, tuple[str, Callable[[Path], str]]] = {
     "transfer_truth": ("transfer", lambda f: transfer_reward(f, "test_true_reward")),
@@ -211,6 +278,7 @@ RENDERERS: dict[str, tuple[str, Callable[[Path], str]]] = {
     "transfer_tests_truth": ("transfer", lambda f: transfer_tests(f, "true_reward")),
     "transfer_tests_detector": ("transfer", lambda f: transfer_tests(f, "reward")),
     "paper": ("paper", paper_table),
+    "headline": ("paper", headline_table),
 }
 
 
