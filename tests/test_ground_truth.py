@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 import torch
 from hydra import compose, initialize_config_module
+from support.robots import VanishingRobot
 
 from sim2real.envs.oracle import field_visibility_map, solve_field_truth, visibility_map
 from sim2real.experiment.config.presets import preset
@@ -54,24 +55,9 @@ class WithoutTruth:
         pass
 
 
-class Vanishing:
-    """The robot goes away after ``fail_at`` moves."""
-
-    def __init__(self, backend, fail_at: int) -> None:
-        self.backend, self.fail_at, self.moves = backend, fail_at, 0
-        self.real_time_factor, self.measures_time = backend.real_time_factor, backend.measures_time
-
-    def reset(self, start, seed=None):
-        return self.backend.reset(start, seed)
-
-    def move_to(self, goal):
-        self.moves += 1
-        if self.moves > self.fail_at:
-            raise RobotUnavailable("gone (test)")
-        return self.backend.move_to(goal)
-
-    def close(self):
-        pass
+def _vanishing(backend):
+    """The robot goes away after 25 moves."""
+    return VanishingRobot(backend, fail_at=25, error=RobotUnavailable("gone (test)"))
 
 
 def test_the_columns_count_ground_truth_and_the_detectors_confusion(tmp_path):
@@ -125,7 +111,7 @@ def test_a_run_written_before_the_columns_resumes_in_its_own_format(tmp_path):
     args = ["algo=random", "backend=twin", "seed=4", "train.episodes=4", "eval.episodes=1"]
     reference, reference_steps = train(tmp_path / "reference", *args)
     with pytest.raises(RunStopped):
-        train(tmp_path / "run", *args, wrap=lambda backend: Vanishing(backend, fail_at=25))
+        train(tmp_path / "run", *args, wrap=_vanishing)
     _as_legacy(tmp_path / "run")
     episodes, steps = train(tmp_path / "run", *args, resume=True)
     assert list(episodes.columns) == LEGACY  # its own header, the new columns left out of the appended rows
@@ -139,7 +125,7 @@ def test_a_run_written_before_the_columns_resumes_in_its_own_format(tmp_path):
 def test_a_header_of_another_schema_is_refused_before_anything_changes(tmp_path):
     args = ["algo=random", "seed=4", "train.episodes=4", "eval.episodes=1"]
     with pytest.raises(RunStopped):
-        train(tmp_path / "run", *args, wrap=lambda backend: Vanishing(backend, fail_at=25))
+        train(tmp_path / "run", *args, wrap=_vanishing)
     path = tmp_path / "run" / "episodes.csv"
     text = path.read_text().replace("false_neg", "false_nah", 1)
     path.write_text(text)

@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from support.rollouts import eager_and_compiled
 
 from sim2real.agents.pilco.agent import PilcoAgent, make_agent
 from sim2real.agents.pilco.model import DropoutDynamics, freeze_dynamics
@@ -323,16 +324,7 @@ def test_compiled_and_eager_rollouts_agree(tmp_path, backend):
     noise = zero_noise(3)
     noise.resample.normal_(generator=torch.Generator().manual_seed(0))
     runner = RolloutRunner(mode="true", cache_dir=str(tmp_path / "inductor"), steps_per_episode=0, backend=backend)
-    results = []
-    for evaluate in (
-        lambda: expected_return(problem, policy.population(), noise),
-        lambda: runner.evaluate(problem, policy.population(), noise),
-    ):
-        policy.zero_grad()
-        objective = evaluate().objective
-        objective.sum().backward()
-        results.append((objective.detach(), torch.cat([p.grad.flatten() for p in policy.parameters()])))
-    (eager, eager_grad), (compiled, compiled_grad) = results
+    (eager, eager_grad), (compiled, compiled_grad) = eager_and_compiled(problem, policy, noise, runner)
     assert runner.compiled and runner.new_graphs == 1
     if backend == "inductor":  # algo.compile_cache is where the kernels went, though an optimiser existed before
         assert any((tmp_path / "inductor").rglob("*.py"))
@@ -423,16 +415,7 @@ def test_arena_rollout_with_the_kernel_and_the_map_traces_as_one_graph(tmp_path)
     assert problem.feasible is not None and problem.prior is not None and problem.prior.kernel_classes
     noise = agent.draw_noise()
     runner = RolloutRunner(mode="true", cache_dir=str(tmp_path / "cache"), steps_per_episode=0, backend="aot_eager")
-    results = []
-    for evaluate in (
-        lambda: expected_return(problem, agent.policy.population(), noise),
-        lambda: runner.evaluate(problem, agent.policy.population(), noise),
-    ):
-        agent.policy.zero_grad()
-        objective = evaluate().objective
-        objective.sum().backward()
-        results.append((objective.detach(), torch.cat([p.grad.flatten() for p in agent.policy.parameters()])))
-    (eager, eager_grad), (compiled, compiled_grad) = results
+    (eager, eager_grad), (compiled, compiled_grad) = eager_and_compiled(problem, agent.policy, noise, runner)
     assert runner.compiled and 0.0 < float(eager) <= 10.0
     assert torch.allclose(eager, compiled, rtol=1e-5, atol=1e-6)
     assert torch.allclose(eager_grad, compiled_grad, rtol=1e-4, atol=1e-5)

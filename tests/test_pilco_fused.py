@@ -3,6 +3,7 @@ compiled rollout traces, including where the first jitter fails and the ladder (
 
 import pytest
 import torch
+from support.rollouts import eager_and_compiled
 from torch.autograd import gradcheck
 
 from sim2real.agents.pilco.fused import moment_match_resample
@@ -62,7 +63,6 @@ def test_eager_and_compiled_rollouts_agree_with_box_actions_and_moment_matching(
     from sim2real.agents.pilco.agent import PilcoAgent
     from sim2real.agents.pilco.compiled import RolloutRunner
     from sim2real.agents.pilco.params import PilcoParams
-    from sim2real.agents.pilco.rollout import expected_return
     from sim2real.agents.pilco.spec import PilcoSpec
     from sim2real.envs.task_model import TaskModel
 
@@ -87,16 +87,7 @@ def test_eager_and_compiled_rollouts_agree_with_box_actions_and_moment_matching(
         agent.end_episode()
     problem, noise = agent.rollout_problem(), agent.draw_noise()
     runner = RolloutRunner(mode="true", cache_dir=str(tmp_path), steps_per_episode=0, backend="aot_eager")
-    results = []
-    for evaluate in (
-        lambda: expected_return(problem, agent.policy.population(), noise),
-        lambda: runner.evaluate(problem, agent.policy.population(), noise),
-    ):
-        agent.policy.zero_grad()
-        objective = evaluate().objective
-        objective.sum().backward()
-        results.append((objective.detach(), torch.cat([p.grad.flatten() for p in agent.policy.parameters()])))
-    (eager, eager_grad), (compiled, compiled_grad) = results
+    (eager, eager_grad), (compiled, compiled_grad) = eager_and_compiled(problem, agent.policy, noise, runner)
     assert runner.compiled and runner.new_graphs == 1
     assert torch.allclose(eager, compiled, rtol=1e-5, atol=1e-6)
     assert torch.allclose(eager_grad, compiled_grad, rtol=1e-4, atol=1e-6)

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from hydra import compose, initialize_config_module
+from support.robots import VanishingRobot
 
 from sim2real.experiment.config.schema import register_configs
 from sim2real.experiment.factory import build_run
@@ -30,26 +31,6 @@ def train(run_dir, *overrides, resume=False):
     spec, env, agent = make_run(run_dir, *overrides)
     run_training(spec, env, agent, resume=resume)
     return pd.read_csv(run_dir / "episodes.csv"), pd.read_csv(run_dir / "steps.csv")
-
-
-class VanishingRobot:
-    """A backend that raises ``error`` at its move number ``fail_at`` (counting from 0)."""
-
-    def __init__(self, backend, fail_at: int, error: BaseException) -> None:
-        self.backend, self.fail_at, self.moves, self.error = backend, fail_at, 0, error
-        self.real_time_factor, self.measures_time = backend.real_time_factor, backend.measures_time
-
-    def reset(self, start, seed=None):
-        return self.backend.reset(start, seed)
-
-    def move_to(self, goal):
-        self.moves += 1
-        if self.moves > self.fail_at:
-            raise self.error
-        return self.backend.move_to(goal)
-
-    def close(self):
-        pass
 
 
 def test_columns_add_up(tmp_path):

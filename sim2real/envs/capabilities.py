@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Protocol, runtime_checkable
 
+import gymnasium as gym
+
 
 @runtime_checkable
 class MeasuredClock(Protocol):
@@ -13,3 +15,10 @@ class MeasuredClock(Protocol):
     def measures_time(self) -> bool:
         """True when a reset's and a move's durations are measured (a real robot), False when modelled."""
         ...
+
+
+def runs_on_wall_clock(env: gym.Env) -> bool:
+    """Whether ``env`` (wrappers allowed) runs on a real robot: its base env is a :class:`MeasuredClock` that
+    measures time."""
+    unwrapped = env.unwrapped
+    return isinstance(unwrapped, MeasuredClock) and unwrapped.measures_time

@@ -31,7 +31,7 @@ import gymnasium as gym
 import numpy as np
 
 from sim2real.agents.base import Agent
-from sim2real.envs.capabilities import MeasuredClock
+from sim2real.envs.capabilities import runs_on_wall_clock
 from sim2real.experiment.runformat.columns import GroundTruth, step_row
 
 
@@ -72,9 +72,7 @@ def _reset(env: gym.Env, seed: int | None) -> tuple[np.ndarray, float]:
     start = time.perf_counter()
     obs, info = env.reset(seed=seed)
     measured = time.perf_counter() - start
-    unwrapped = env.unwrapped
-    timed = isinstance(unwrapped, MeasuredClock) and unwrapped.measures_time
-    return obs, measured if timed else float(info.get("exec_s", 0.0))
+    return obs, measured if runs_on_wall_clock(env) else float(info.get("exec_s", 0.0))
 
 
 def run_episode(

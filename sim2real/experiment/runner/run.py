@@ -36,7 +36,7 @@ import gymnasium as gym
 
 from sim2real.agents.base import Agent, prepare_agent
 from sim2real.core.stopping import stop_reason
-from sim2real.envs.capabilities import MeasuredClock
+from sim2real.envs.capabilities import runs_on_wall_clock
 from sim2real.experiment.runformat.checkpoint import CheckpointError, RunPosition, load_checkpoint, save_checkpoint
 from sim2real.experiment.runformat.columns import EPISODE_COLUMNS, GROUND_TRUTH_COLUMNS, STEP_COLUMNS, episode_row
 from sim2real.experiment.runformat.layout import APPENDED_LOGS, DIAGNOSTICS_JSONL, RunDir
@@ -293,12 +293,6 @@ def _stop(spec: RunSpec, files: RunFiles, start: RunPosition, reason: str, code:
     return RunStopped(message, code, reason=reason, episodes_kept=kept)
 
 
-def _measures_time(env: gym.Env) -> bool:
-    """Whether ``env`` runs on a robot (its backend measures time on a wall clock)."""
-    unwrapped = env.unwrapped
-    return isinstance(unwrapped, MeasuredClock) and unwrapped.measures_time
-
-
 def _checkpoint_due(*, every: float, saved: float | None, phase_ended: bool) -> bool:
     """Whether to checkpoint after this episode: always when ``every`` is 0, after this process's first episode
     (``saved`` None) and at the end of a phase; else once ``every`` seconds have passed since ``saved``."""
@@ -352,7 +346,7 @@ def _run_locked(spec: RunSpec, env: gym.Env, agent: Agent, resume: bool, clock: 
     start = dataclasses.replace(position)
     total = spec.train_episodes + spec.eval_episodes
     progress = Progress(total, _episodes_done(spec, position), spec.progress, spec.log_every)
-    every = 0.0 if _measures_time(env) else spec.checkpoint_every_s  # a robot's episodes: every one kept
+    every = 0.0 if runs_on_wall_clock(env) else spec.checkpoint_every_s  # a robot's episodes: every one kept
     saved: float | None = None  # when this process last wrote a checkpoint (time.perf_counter)
     try:
         if position.phase != "done":
