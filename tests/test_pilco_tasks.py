@@ -11,6 +11,7 @@ from test_pilco_api import FAST, Drift, _play, drift_task
 
 from sim2real.agents.pilco.agent import make_agent
 from sim2real.agents.pilco.params import PilcoParams
+from sim2real.agents.pilco.rollout import expected_return
 from sim2real.agents.pilco.signal import reward_signal
 from sim2real.agents.pilco.spec import task_for_env
 from sim2real.envs.task_model import TaskModel
@@ -29,6 +30,33 @@ def test_start_visited_draws_that_fraction_of_the_particles_from_visited_states(
     assert (starts[:4] == -7.0).all()  # half of the 8 particles from the start distribution
     assert {float(s) for s in starts[4:]} <= visited  # the other half: states of the data, any step
     assert len({float(s) for s in starts[4:]} - {float(ep["obs"][0, 0]) for ep in agent.episodes}) > 0
+
+
+@pytest.mark.parametrize("compare_particles", [None, 24])
+def test_the_candidates_are_compared_from_the_start_distribution_alone(monkeypatch, compare_particles):
+    def far_away(n, generator):
+        return torch.full((n, 1), -7.0)  # the start distribution: a point no episode visits
+
+    env = Drift()
+    params = PilcoParams(**FAST, start_visited=0.5, policy_restarts=1, compare_particles=compare_particles)
+    agent = make_agent(params, env, seed=0, task=drift_task(far_away))
+    _play(env, agent, seed=0)
+    compared = []
+
+    def recording(problem, policy, noise, **kwargs):
+        compared.append(noise.start_states[:, 0].clone())
+        return expected_return(problem, policy, noise, **kwargs)
+
+    monkeypatch.setattr("sim2real.agents.pilco.agent.expected_return", recording)
+    _play(env, agent, seed=1)  # a search of two runs (and the incumbent): one comparison
+    assert len(compared) == 1 and compared[0].shape == (compare_particles or FAST["particles"],)
+    assert (compared[0] == -7.0).all()  # every particle from the start distribution
+    assert not (agent.draw_noise().start_states[:, 0] == -7.0).all()  # the search itself still starts half visited
+
+
+def test_compare_particles_must_be_positive():
+    with pytest.raises(ValueError, match=r"algo\.compare_particles"):
+        PilcoParams(compare_particles=0)
 
 
 def test_start_visited_must_be_a_fraction():

@@ -19,4 +19,6 @@ horizon: 60                   # 3 s of 0.05 s steps: long enough to swing up, we
 moment_matching: false        # particles spread over every start angle: no single Gaussian fits them
 start_visited: 0.5            # half the start particles from visited states: the 60-step plan also covers where an
                               # episode goes after 3 s (without it, runner tests from 1 of 3 seeds spun at -800)
+compare_particles: 120        # the policies searched and kept compared on 120 starts from the start distribution
+                              # alone (4x the search's, none visited): the comparison picks what runs next
 novelty_lengthscale: 0.0      # a dense reward on continuous states needs no novelty prior

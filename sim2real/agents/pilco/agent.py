@@ -365,9 +365,11 @@ class PilcoAgent:
         """Index of the best flat policy, all scored on the same fresh noise in one batched rollout (ties: first).
 
         A search is one local optimum of a noisy objective: now and then it is worse than the policy that earned
-        the last episode's reward (the incumbent, last) or than another run, and this guards against it.
+        the last episode's reward (the incumbent, last) or than another run, and this guards against it. The
+        candidates are compared on ``compare_particles`` starts (default K) from the start distribution alone, never
+        from visited states whatever ``start_visited``: that is where an episode, and its test, begins.
         """
-        noise = self.draw_noise()
+        noise = self.draw_noise(visited=False, particles=self.params.compare_particles)
         with torch.no_grad():
             result = expected_return(problem, self.policy.unflatten(torch.stack(candidates)), noise)
         stats.count(result)
@@ -405,10 +407,15 @@ class PilcoAgent:
             settings=self.settings,
         )
 
-    def draw_noise(self) -> CommonNoise:
-        """Fresh common random numbers: K start particles from the start distribution, masks, resampling noise."""
+    def draw_noise(self, *, visited: bool = True, particles: int | None = None) -> CommonNoise:
+        """Fresh common random numbers: start particles, masks, resampling noise. The K starts of
+        :meth:`_start_particles` (``start_visited`` of them visited states), or with ``visited=False`` ``particles``
+        starts (default K) all from the start distribution."""
         p = self.params
-        starts, classes = self._start_particles()
+        if visited:
+            starts, classes = self._start_particles()
+        else:
+            starts, classes = self._distribution_starts(particles or p.particles)
         action_noise = self.n_actions if p.relaxation == "gumbel" and self.task.discrete else None
         return draw_common_noise(
             starts, classes, model=self.model, horizon=self.horizon, n_actions=action_noise, generator=self.generator

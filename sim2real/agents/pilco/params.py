@@ -127,6 +127,9 @@ class PilcoParams:
     policy_restarts: int = 0
     #: keep the previous policy when it scores higher than the newly optimised one on the refitted model
     keep_incumbent: bool = True
+    #: start particles of that comparison (of the searches' results and the incumbent), all drawn from the start
+    #: distribution (never from visited states); null = ``particles``
+    compare_particles: int | None = None
     logit_bound: float | None = 3.0  #: policy logits = b tanh(raw / b), keeps the softmax from saturating
     policy_input_gain: float = 5.0  #: multiplies the scaled state (about [-1, 1]) before the policy network
     execution: Execution = Execution.greedy  #: training moves: greedy (argmax) or sample from the policy
@@ -219,6 +222,7 @@ class PilcoParams:
         positive("algo.logit_bound", self.logit_bound, optional=True)
         at_least("algo.cmaes_popsize", self.cmaes_popsize, 2, optional=True)
         at_least("algo.horizon", self.horizon, 1, optional=True)
+        at_least("algo.compare_particles", self.compare_particles, 1, optional=True)
         at_least("algo.data_episodes", self.data_episodes, 1, optional=True)
         for key in _NON_NEGATIVE:
             non_negative(f"algo.{key}", getattr(self, key))
