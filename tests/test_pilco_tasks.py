@@ -32,13 +32,17 @@ def test_start_visited_draws_that_fraction_of_the_particles_from_visited_states(
     assert len({float(s) for s in starts[4:]} - {float(ep["obs"][0, 0]) for ep in agent.episodes}) > 0
 
 
-@pytest.mark.parametrize("compare_particles", [None, 24])
-def test_the_candidates_are_compared_from_the_start_distribution_alone(monkeypatch, compare_particles):
+@pytest.mark.parametrize(
+    ("compare_starts", "compare_particles"), [("distribution", None), ("distribution", 24), ("search", None)]
+)
+def test_the_candidates_are_compared_where_compare_starts_says(monkeypatch, compare_starts, compare_particles):
     def far_away(n, generator):
         return torch.full((n, 1), -7.0)  # the start distribution: a point no episode visits
 
     env = Drift()
-    params = PilcoParams(**FAST, start_visited=0.5, policy_restarts=1, compare_particles=compare_particles)
+    params = PilcoParams(
+        **FAST, start_visited=0.5, policy_restarts=1, compare_starts=compare_starts, compare_particles=compare_particles
+    )
     agent = make_agent(params, env, seed=0, task=drift_task(far_away))
     _play(env, agent, seed=0)
     compared = []
@@ -50,13 +54,19 @@ def test_the_candidates_are_compared_from_the_start_distribution_alone(monkeypat
     monkeypatch.setattr("sim2real.agents.pilco.agent.expected_return", recording)
     _play(env, agent, seed=1)  # a search of two runs (and the incumbent): one comparison
     assert len(compared) == 1 and compared[0].shape == (compare_particles or FAST["particles"],)
-    assert (compared[0] == -7.0).all()  # every particle from the start distribution
+    from_distribution = int((compared[0] == -7.0).sum())
+    if compare_starts == "distribution":
+        assert from_distribution == len(compared[0])  # every particle from the start distribution
+    else:
+        assert from_distribution == FAST["particles"] // 2  # the search's own mix: half visited states
     assert not (agent.draw_noise().start_states[:, 0] == -7.0).all()  # the search itself still starts half visited
 
 
-def test_compare_particles_must_be_positive():
+def test_compare_particles_must_be_positive_and_compare_starts_a_choice():
     with pytest.raises(ValueError, match=r"algo\.compare_particles"):
         PilcoParams(compare_particles=0)
+    with pytest.raises(ValueError, match=r"algo\.compare_starts"):
+        PilcoParams(compare_starts="visited")
 
 
 def test_start_visited_must_be_a_fraction():

@@ -365,11 +365,15 @@ class PilcoAgent:
         """Index of the best flat policy, all scored on the same fresh noise in one batched rollout (ties: first).
 
         A search is one local optimum of a noisy objective: now and then it is worse than the policy that earned
-        the last episode's reward (the incumbent, last) or than another run, and this guards against it. The
-        candidates are compared on ``compare_particles`` starts (default K) from the start distribution alone, never
-        from visited states whatever ``start_visited``: that is where an episode, and its test, begins.
+        the last episode's reward (the incumbent, last) or than another run, and this guards against it. With
+        ``compare_starts: distribution`` the candidates are compared on ``compare_particles`` starts (default K) from
+        the start distribution alone, where an episode and its test begin; with ``search`` on the search's own draw.
         """
-        noise = self.draw_noise(visited=False, particles=self.params.compare_particles)
+        p = self.params
+        if p.compare_starts == "search":
+            noise = self.draw_noise()
+        else:
+            noise = self.draw_noise(visited=False, particles=p.compare_particles)
         with torch.no_grad():
             result = expected_return(problem, self.policy.unflatten(torch.stack(candidates)), noise)
         stats.count(result)

@@ -50,6 +50,14 @@ class Optimizer(StrEnum):
     cmaes = "cmaes"
 
 
+class CompareStarts(StrEnum):
+    """Where the comparison of searched and kept policies starts its particles: the start distribution only, or
+    the search's own mix (``start_visited`` of them visited states)."""
+
+    distribution = "distribution"
+    search = "search"
+
+
 class StartDistribution(StrEnum):
     """Where planned rollouts start: observed resets, a Gaussian fitted to them, or the task's own sampler."""
 
@@ -127,8 +135,11 @@ class PilcoParams:
     policy_restarts: int = 0
     #: keep the previous policy when it scores higher than the newly optimised one on the refitted model
     keep_incumbent: bool = True
-    #: start particles of that comparison (of the searches' results and the incumbent), all drawn from the start
-    #: distribution (never from visited states); null = ``particles``
+    #: where that comparison's start particles come from: ``distribution`` (the start distribution only, never
+    #: visited states: where an episode and its test begin) or ``search`` (the search's own draw, with its
+    #: ``start_visited`` share of visited states; K particles)
+    compare_starts: CompareStarts = CompareStarts.distribution
+    #: start particles of the comparison with ``compare_starts: distribution``; null = ``particles``
     compare_particles: int | None = None
     logit_bound: float | None = 3.0  #: policy logits = b tanh(raw / b), keeps the softmax from saturating
     policy_input_gain: float = 5.0  #: multiplies the scaled state (about [-1, 1]) before the policy network
@@ -205,6 +216,7 @@ class PilcoParams:
         self.relaxation = as_choice("algo.relaxation", self.relaxation, Relaxation)
         self.optimizer = as_choice("algo.optimizer", self.optimizer, Optimizer)
         self.covariance = as_choice("algo.covariance", self.covariance, Covariance)
+        self.compare_starts = as_choice("algo.compare_starts", self.compare_starts, CompareStarts)
         if self.start_distribution is not None:
             self.start_distribution = as_choice("algo.start_distribution", self.start_distribution, StartDistribution)
         one_of("algo.name", self.name, ["pilco"])
