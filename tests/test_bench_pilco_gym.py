@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
+from support.scripts import load_script
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "bench_pilco_gym.py"
 #: a few seconds of learning: small nets, few steps, eager
@@ -25,11 +24,7 @@ TINY = {
 
 
 def load_bench():
-    spec = importlib.util.spec_from_file_location("bench_pilco_gym", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["bench_pilco_gym"] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_script("bench_pilco_gym", register=True)
 
 
 def test_seed_lists():

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -12,6 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from support.fake_runs import FakeRunSpec, write_fake_run
+from support.scripts import load_script
 
 from sim2real.analysis.groups import group_runs
 from sim2real.analysis.options import PlotOptions
@@ -155,10 +155,7 @@ BAD_INPUTS = [
 
 @pytest.fixture(scope="module")
 def study_script():
-    spec = importlib.util.spec_from_file_location("transfer_study", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("transfer_study")
 
 
 @pytest.mark.parametrize(("args", "message"), BAD_INPUTS)

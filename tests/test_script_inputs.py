@@ -3,22 +3,10 @@ nothing (the scripts are called in this process; none of these cases computes an
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
-from types import ModuleType
 
 import pytest
-
-SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
-
-
-def script(name: str) -> ModuleType:
-    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from support.scripts import load_script
 
 
 def exit_code(main, argv: list[str]) -> int:
@@ -41,12 +29,14 @@ def exit_code(main, argv: list[str]) -> int:
     ],
 )
 def test_gap_survey_refuses_bad_input(argv: list[str], message: str, capsys) -> None:
-    assert exit_code(script("gap_survey").main, [*argv, "--dry-run"]) == 2
+    assert exit_code(load_script("gap_survey").main, [*argv, "--dry-run"]) == 2
     assert message in capsys.readouterr().err
 
 
 def test_gap_survey_dry_run_lists_what_would_run(capsys) -> None:
-    assert exit_code(script("gap_survey").main, ["--gaps", "strong", "--set", "clutter_rate=0.5", "--dry-run"]) == 0
+    assert (
+        exit_code(load_script("gap_survey").main, ["--gaps", "strong", "--set", "clutter_rate=0.5", "--dry-run"]) == 0
+    )
     planned = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     assert [(p["case"], p["gap"], p["clutter_rate"]) for p in planned] == [(c, "strong", 0.5) for c in ("1v1", "1v2")]
 
@@ -61,7 +51,7 @@ def test_gap_survey_dry_run_lists_what_would_run(capsys) -> None:
     ],
 )
 def test_bench_ros_faults_refuses_bad_input_and_a_missing_bridge(argv, code: int, message: str, capsys) -> None:
-    assert exit_code(script("bench_ros_faults").main, argv) == code
+    assert exit_code(load_script("bench_ros_faults").main, argv) == code
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
 
@@ -77,14 +67,14 @@ def test_bench_ros_faults_refuses_bad_input_and_a_missing_bridge(argv, code: int
     ],
 )
 def test_bench_launchers_refuses_bad_input(argv: list[str], message: str, capsys, tmp_path) -> None:
-    assert exit_code(script("bench_launchers").main, [*argv, "--out", str(tmp_path)]) == 2
+    assert exit_code(load_script("bench_launchers").main, [*argv, "--out", str(tmp_path)]) == 2
     assert message in capsys.readouterr().err
 
 
 def test_bench_launchers_compare_refuses_folders_without_jobs(tmp_path, capsys) -> None:
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
-    assert exit_code(script("bench_launchers").main, ["--compare", str(tmp_path / "a"), str(tmp_path / "b")]) == 2
+    assert exit_code(load_script("bench_launchers").main, ["--compare", str(tmp_path / "a"), str(tmp_path / "b")]) == 2
     assert "holds no sweep jobs" in capsys.readouterr().err
 
 
@@ -101,5 +91,5 @@ def test_bench_launchers_compare_refuses_folders_without_jobs(tmp_path, capsys) 
     ],
 )
 def test_deep_pilco_benchmarks_refuse_bad_counts(name: str, argv: list[str], message: str, capsys) -> None:
-    assert exit_code(script(name).main, argv) == 2
+    assert exit_code(load_script(name).main, argv) == 2
     assert message in capsys.readouterr().err

@@ -5,7 +5,6 @@ Speed itself is measured by the scripts (docs/results/throughput.md), never asse
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -13,15 +12,9 @@ from pathlib import Path
 
 import pytest
 from support.cli import subprocess_env
+from support.scripts import load_script
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
-
-
-def _load(name: str):
-    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _script(name: str, *args: str, timeout: float = 120) -> subprocess.CompletedProcess:
@@ -48,7 +41,7 @@ def test_bench_sim_steps_0_exits_2_naming_the_option():
     ],
 )
 def test_bench_sim_refuses_bad_input_naming_it(args, named, capsys):
-    bench = _load("bench_sim")
+    bench = load_script("bench_sim")
     try:
         code = bench.main(args)
     except SystemExit as stop:
@@ -77,7 +70,7 @@ def test_bench_dqn_refuses_bad_input_naming_it(args):
 
 
 def test_bench_dqn_reports_wall_cpu_and_the_framework_overhead(capsys):
-    bench = _load("bench_dqn")
+    bench = load_script("bench_dqn")
     assert bench.main(["--episodes", "2", "--compare-updates", "4"]) == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     for key in ("median_s", "median_cpu_s", "tianshou_update_cpu_ms", "bare_torch_update_cpu_ms"):
@@ -100,7 +93,7 @@ def test_bench_dqn_reports_wall_cpu_and_the_framework_overhead(capsys):
     ],
 )
 def test_reproduce_paper_refuses_bad_input_even_in_a_dry_run(args, named, capsys):
-    reproduce = _load("reproduce_paper")
+    reproduce = load_script("reproduce_paper")
     with pytest.raises(SystemExit) as stop:
         reproduce.parse_args([*args, "--dry-run"])
     assert stop.value.code == 2
@@ -109,7 +102,7 @@ def test_reproduce_paper_refuses_bad_input_even_in_a_dry_run(args, named, capsys
 
 def test_reproduce_paper_refuses_a_study_folder_that_holds_something(tmp_path, capsys):
     (tmp_path / "old").write_text("x")
-    reproduce = _load("reproduce_paper")
+    reproduce = load_script("reproduce_paper")
     with pytest.raises(SystemExit):
         reproduce.parse_args(["--out", str(tmp_path)])
     assert "already exists and is not an empty folder" in capsys.readouterr().err

@@ -146,6 +146,12 @@ class Confusion:
         """Of the iterations ground truth rewarded, the share the detector rewarded too (NaN when none)."""
         return self.true_pos / self.truth if self.truth else float("nan")
 
+    def counts(self) -> tuple[float, float, float]:
+        """(detector, truth, true_pos) iterations; NaN each when no episode had ground truth (a real robot)."""
+        if not self.episodes:
+            return float("nan"), float("nan"), float("nan")
+        return self.detector, self.truth, self.true_pos
+
     def __add__(self, other: Confusion) -> Confusion:
         return Confusion(
             self.detector + other.detector,
@@ -153,6 +159,11 @@ class Confusion:
             self.true_pos + other.true_pos,
             self.episodes + other.episodes,
         )
+
+
+def or_nan(value: float | None) -> float:
+    """``value`` as a float, NaN for None (a measure that was never reached)."""
+    return float("nan") if value is None else float(value)
 
 
 def confusion(episodes: pd.DataFrame) -> Confusion:

@@ -26,6 +26,7 @@ from sim2real.analysis.groups import RunGroup
 from sim2real.analysis.measures import (
     confusion,
     episode_seconds,
+    or_nan,
     reaching,
     run_gap,
     run_optimum,
@@ -47,10 +48,6 @@ def _mean(values: pd.Series) -> float:
     return float(values.mean()) if len(values) and values.notna().any() else float("nan")
 
 
-def _or_nan(value: float | int | None) -> float:
-    return float("nan") if value is None else float(value)
-
-
 def run_outcome(run: Run, variant: str, sustain: int) -> dict:
     """The :data:`RUN_COLUMNS` of one run (see the module docstring)."""
     target = target_reward(run)
@@ -59,20 +56,18 @@ def run_outcome(run: Run, variant: str, sustain: int) -> dict:
     train, test = run.train, run.test
     seconds = episode_seconds(run, "compute")
     setup, compiling = setup_seconds(run)
-    matrix = confusion(run.episodes)
+    detector, truth, true_pos = confusion(run.episodes).counts()
     return {
         "algo": run.algo, "case": run.case, "backend": run.backend, "variant": variant, "gap": run_gap(run),
         "seed": run.seed, "train_episodes": len(train), "test_episodes": len(test), "target": target,
-        "episodes_to_optimum": _or_nan(first.episodes), "minutes_to_optimum": _or_nan(first.minutes),
-        "sustain": sustain, "episodes_to_sustained": _or_nan(held.episodes),
-        "minutes_to_sustained": _or_nan(held.minutes),
+        "episodes_to_optimum": or_nan(first.episodes), "minutes_to_optimum": or_nan(first.minutes),
+        "sustain": sustain, "episodes_to_sustained": or_nan(held.episodes),
+        "minutes_to_sustained": or_nan(held.minutes),
         "compute_s_per_episode": float(np.mean(seconds)) if len(seconds) else float("nan"),
         "exec_s_per_episode": _mean(train["exec_s"]), "setup_s": setup, "compile_s": compiling,
         "test_reward": _mean(test["reward"]), "test_true_reward": _mean(test["true_reward"]),
         "optimum": run_optimum(run), "true_optimum": run_true_optimum(run),
-        "detector_rewarded": matrix.detector if matrix.episodes else float("nan"),
-        "true_rewarded": matrix.truth if matrix.episodes else float("nan"),
-        "true_pos": matrix.true_pos if matrix.episodes else float("nan"),
+        "detector_rewarded": detector, "true_rewarded": truth, "true_pos": true_pos,
     }  # fmt: skip
 
 

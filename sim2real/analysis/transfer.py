@@ -33,6 +33,7 @@ from sim2real.analysis.measures import (
     confusion,
     cumulative_minutes,
     episode_seconds,
+    or_nan,
     reaching,
     run_gap,
     run_optimum,
@@ -136,10 +137,6 @@ def _read_json(path: Path) -> dict:
     return record if isinstance(record, dict) else {}
 
 
-def _nan(value: float | int | None) -> float:
-    return float("nan") if value is None else float(value)
-
-
 def _zero_shot_reach(tests: np.ndarray, target: float, sustain: int) -> tuple[bool, bool]:
     """(first, sustained) for a policy that is only tested: the median test reaches the target; ``sustain``
     consecutive test episodes do."""
@@ -163,20 +160,19 @@ def measure(run: Run, costs: SourceCosts, options: PlotOptions) -> TransferOutco
         hit = first_reaching(run.train["reward"].to_numpy(dtype=float), target)
         reach = (math.nan, math.nan) if hit is None else (float(hit + 1), float(minutes[hit]))
         kept = reaching(run, target, options.time_axis, sustain=options.sustain)
-        sustained = (_nan(kept.episodes), _nan(kept.minutes) + source_minutes)
-    on_test, overall = confusion(test), confusion(run.episodes)
+        sustained = (or_nan(kept.episodes), or_nan(kept.minutes) + source_minutes)
+    on_test = confusion(test)
     known = on_test.episodes > 0
+    test_detector, test_truth, test_true_pos = on_test.counts()
+    detector, truth, true_pos = confusion(run.episodes).counts()
     return TransferOutcome(
         algo=run.algo, case=run.case, gap=run_gap(run), mode=mode, train_episodes=len(run.train), seed=run.seed,
         target=target, expected_optimum=run_optimum(run), true_optimum=run_true_optimum(run), episodes=reach[0],
         minutes=reach[1], sustained_episodes=sustained[0], sustained_minutes=sustained[1], budget_minutes=budget,
         test_episodes=len(tests), test_reward=float(np.mean(tests)) if len(tests) else math.nan,
         test_true_reward=float(test["true_reward"].mean()) if known else math.nan,
-        test_detector=on_test.detector if known else math.nan, test_truth=on_test.truth if known else math.nan,
-        test_true_pos=on_test.true_pos if known else math.nan,
-        detector=overall.detector if overall.episodes else math.nan,
-        truth=overall.truth if overall.episodes else math.nan,
-        true_pos=overall.true_pos if overall.episodes else math.nan, setup_s=setup_seconds(run)[0],
+        test_detector=test_detector, test_truth=test_truth, test_true_pos=test_true_pos,
+        detector=detector, truth=truth, true_pos=true_pos, setup_s=setup_seconds(run)[0],
     )  # fmt: skip
 
 
