@@ -254,7 +254,7 @@ def main(argv: list[str] | None = None) -> None:
 
     import cma
 
-    from sim2real.agents.pilco.compiled import INDUCTOR_OPTIONS, RolloutRunner, compiler_available
+    from sim2real.agents.pilco.compiled import RolloutRunner, compiler_available, inductor_options
     from sim2real.agents.pilco.model import model_step
     from sim2real.agents.pilco.rollout import segment_length
     from sim2real.agents.pilco.search import cmaes_options, default_popsize, gradient_step, score_candidates
@@ -342,7 +342,7 @@ def main(argv: list[str] | None = None) -> None:
             "popsize": popsize,
             "workers": args.workers,
             "segment_steps": segment_length(args.horizon),
-            "cpp_wrapper": INDUCTOR_OPTIONS["cpp_wrapper"],
+            "inductor_options": inductor_options(),
         },
         "medians": medians,
         "first_call_s": compile_s,

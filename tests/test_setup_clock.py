@@ -104,6 +104,21 @@ def test_the_default_compile_cache_is_the_per_user_cache_dir(tmp_path, monkeypat
     assert runner.cache_path == compiled.default_compile_cache()
 
 
+def test_the_compile_options_are_inductors_own_and_yield_to_its_environment_variables(monkeypatch):
+    from torch._inductor import config
+
+    for key in compiled.INDUCTOR_OPTIONS:  # each a real inductor setting (a typo would be ignored by torch.compile)
+        owner, _, name = key.rpartition(".")
+        assert hasattr(getattr(config, owner) if owner else config, name), key
+    for variable in compiled.INDUCTOR_OPTION_VARIABLES.values():
+        monkeypatch.delenv(variable, raising=False)
+    assert compiled.inductor_options() == compiled.INDUCTOR_OPTIONS
+    monkeypatch.setenv("TORCHINDUCTOR_VEC_ISA_OK", "0")  # the user asks torch to probe the instruction sets again
+    options = compiled.inductor_options()
+    assert "cpp.vec_isa_ok" not in options
+    assert options == {"cpp_wrapper": True, "cpp_cache_precompile_headers": False}
+
+
 def test_tests_never_write_the_real_user_cache():
     assert Path(os.environ["XDG_CACHE_HOME"]).is_relative_to(tempfile.gettempdir())  # tests/conftest.py sets it
 

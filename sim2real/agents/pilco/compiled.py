@@ -45,12 +45,34 @@ AUTO_MIN_STEPS_PER_EPISODE = 500
 
 #: what a cold compile of the arena's default rollout costs on one core, CPU s (the announcement quotes it; the
 #: measurements behind it are in the Deep PILCO results page, step costs)
-COLD_COMPILE_CPU_S = 35
+COLD_COMPILE_CPU_S = 30
 #: torch.compile's backend: ``inductor`` generates C++ kernels; ``aot_eager`` traces the same graphs (forward and
 #: backward) without generating code, in seconds (what the tests use where the compiler itself is not the point)
 DEFAULT_BACKEND = "inductor"
-#: inductor's options
-INDUCTOR_OPTIONS: dict[str, object] = {"cpp_wrapper": True}
+#: inductor's options. ``cpp_wrapper``: a C++ wrapper around the kernels (cheaper per step and to compile than
+#: the Python one). Two settings cut a cold compile by about a third and change no generated code (measured: the
+#: Deep PILCO results page): ``cpp.vec_isa_ok`` trusts the CPU's own flags for the SIMD instruction set instead of
+#: building and loading a probe library per instruction set (about 7 s of g++ on a fresh cache), and
+#: ``cpp_cache_precompile_headers`` off skips precompiling torch's headers (about 5 s, in the system temp dir,
+#: outside ``algo.compile_cache``) that the two graphs' builds did not compile any faster with
+INDUCTOR_OPTIONS: dict[str, object] = {
+    "cpp_wrapper": True,
+    "cpp.vec_isa_ok": True,
+    "cpp_cache_precompile_headers": False,
+}
+
+#: the environment variables that set those options in torch: where a user sets one, theirs wins
+INDUCTOR_OPTION_VARIABLES = {
+    "cpp.vec_isa_ok": "TORCHINDUCTOR_VEC_ISA_OK",
+    "cpp_cache_precompile_headers": "TORCHINDUCTOR_CPP_CACHE_PRECOMPILE_HEADERS",
+    "cpp_wrapper": "TORCHINDUCTOR_CPP_WRAPPER",
+}
+
+
+def inductor_options() -> dict[str, object]:
+    """:data:`INDUCTOR_OPTIONS` less those the environment sets (torch's own variables, e.g.
+    ``TORCHINDUCTOR_VEC_ISA_OK=0`` to have torch probe the instruction sets again)."""
+    return {key: value for key, value in INDUCTOR_OPTIONS.items() if INDUCTOR_OPTION_VARIABLES[key] not in os.environ}
 
 
 def compiler_available() -> bool:
@@ -195,8 +217,7 @@ class RolloutRunner:
     def _compiled(self):
         if self._segment is None:
             use_compile_cache(self.cache_path)
-            # a C++ wrapper around the kernels: cheaper per step and to compile than the Python one (Deep PILCO results)
-            options: dict[str, Any] | None = dict(INDUCTOR_OPTIONS) if self.backend == "inductor" else None
+            options: dict[str, Any] | None = inductor_options() if self.backend == "inductor" else None
             self._segment = torch.compile(
                 rollout_segment, fullgraph=True, dynamic=False, backend=self.backend, options=options
             )
