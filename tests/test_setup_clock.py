@@ -55,6 +55,21 @@ def test_a_forced_compile_is_set_up_time_not_episode_time(train_cli, tmp_path, m
     torch._dynamo.reset()
 
 
+def test_a_second_run_in_the_same_process_says_it_compiled_nothing(train_cli, tmp_path, monkeypatch, capsys):
+    """A sweep's warm worker: the shapes were compiled by an earlier job in this process, so nothing is compiled
+    and setup.csv says warm (not a cold compile of 0 s)."""
+    monkeypatch.setattr(compiled, "DEFAULT_BACKEND", "aot_eager")
+    torch._dynamo.reset()
+    cache = tmp_path / "cache"
+    for name in ("first", "second"):
+        assert train_cli([*TINY, f"algo.compile_cache={cache}", f"hydra.run.dir={tmp_path / name}"]) == 0
+    _check_clean_clocks(tmp_path / "first", "cold")
+    _check_clean_clocks(tmp_path / "second", "warm")
+    assert "already compiled in this process" in (tmp_path / "second" / "train.log").read_text()
+    assert "already compiled in this process" not in (tmp_path / "first" / "train.log").read_text()
+    torch._dynamo.reset()
+
+
 @pytest.mark.slow
 def test_a_cold_inductor_compile_is_set_up_time_and_the_next_run_loads_it(train_cli, tmp_path):
     """Inductor into an empty cache (a cold compile), then the same shapes again (warm: loaded from that cache)."""

@@ -171,7 +171,7 @@ class RolloutRunner:
             what = f"seconds if this run's shapes are in the cache, else about {COLD_COMPILE_CPU_S} s of CPU"
         log.info("compiling the Deep PILCO rollout: %s; cached in %s", what, cache)
         misses, hits = _cache_counts()
-        libraries = _libraries(cache)
+        libraries, graphs = _libraries(cache), compiled_graphs()
         wall, cpu = time.perf_counter(), process_cpu_s()
         for params in populations:
             with torch.set_grad_enabled(grad):
@@ -185,6 +185,8 @@ class RolloutRunner:
         built = _libraries(cache) > libraries
         state: CompileCache = "cold" if new_misses > misses or new_hits == hits or built else "warm"
         how = "compiled anew and cached" if state == "cold" else "loaded from the cache"
+        if compiled_graphs() == graphs:  # a warm worker of a sweep: this process compiled these shapes before
+            state, how = "warm", "already compiled in this process"
         log.info("compiled the Deep PILCO rollout in %.1f s (%.1f s of CPU; %s in %s)", wall, cpu, how, cache)
         return Preparation(compile_s=wall, compile_cpu_s=cpu, compile_cache=state)
 
