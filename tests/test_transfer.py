@@ -61,6 +61,25 @@ def test_sim2real_eval_is_sim2real_train_in_zero_shot_mode(eval_cli, train_cli, 
     assert len(pd.read_csv(tmp_path / "a" / "steps.csv")) == 20
 
 
+def test_a_zero_shot_run_compiles_nothing(train_cli, tmp_path, monkeypatch):
+    """Testing a loaded agent never learns, so nothing is compiled for it (the source's run compiled)."""
+    from sim2real.agents.pilco import compiled
+
+    monkeypatch.setattr(compiled, "DEFAULT_BACKEND", "aot_eager")  # traced as inductor would, in seconds
+    torch._dynamo.reset()
+    source, out = tmp_path / "pilco_src", tmp_path / "pilco_zero_shot"
+    args = [*PILCO_FAST, "case=1v2", "seed=0", "algo.compile=true", f"algo.compile_cache={tmp_path / 'cache'}"]
+    assert train_cli([*args, "backend=sim", "train.episodes=2", "eval.episodes=1", f"hydra.run.dir={source}"]) == 0
+    assert pd.read_csv(source / "setup.csv")["compile_cache"].tolist() == ["cold"]
+    zero_shot = ["backend=twin", "transfer.mode=zero_shot", f"transfer.source={source}", "eval.episodes=1"]
+    assert train_cli([*args, *zero_shot, f"hydra.run.dir={out}"]) == 0
+    row = pd.read_csv(out / "setup.csv").iloc[0]
+    assert row["compile_cache"] == "none" and row["compile_s"] == 0
+    assert "compiling the Deep PILCO rollout" not in (out / "train.log").read_text()
+    assert list(pd.read_csv(out / "episodes.csv")["phase"]) == ["test"]
+    torch._dynamo.reset()
+
+
 def test_fine_tuning_continues_the_dqn_agent(train_cli, dqn_source, tmp_path):
     out = tmp_path / "finetune"
     args = [*DQN_FAST, "case=1v2", "backend=twin", "gap=strong", "transfer.mode=finetune",

@@ -34,7 +34,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from sim2real.agents.base import Agent, prepare_agent
+from sim2real.agents.base import Agent, Preparation, prepare_agent
 from sim2real.core.stopping import stop_reason
 from sim2real.envs.capabilities import runs_on_wall_clock
 from sim2real.experiment.runformat.checkpoint import CheckpointError, RunPosition, load_checkpoint, save_checkpoint
@@ -326,8 +326,10 @@ def run_training(
 
 
 def _finish_setup(spec: RunSpec, agent: Agent, *, resume: bool, clock: SetupClock, position: RunPosition) -> None:
-    """The agent's set-up work (compiling), then this process's row in setup.csv, just before its first episode."""
-    preparation = prepare_agent(agent)
+    """The agent's set-up work (compiling), then this process's row in setup.csv, just before its first episode.
+    Only where a training episode is ahead: a test-only run (zero-shot, or resumed past its training) never learns,
+    so it compiles nothing."""
+    preparation = prepare_agent(agent) if position.phase == "train" else Preparation()
     path = RunDir(spec.run_dir).setup_csv
     row = setup_row(
         clock=clock,
