@@ -55,7 +55,7 @@ def test_a_forced_compile_is_set_up_time_not_episode_time(train_cli, tmp_path, m
     torch._dynamo.reset()
 
 
-def test_a_second_run_in_the_same_process_says_it_compiled_nothing(train_cli, tmp_path, monkeypatch, capsys):
+def test_a_second_run_in_the_same_process_says_it_compiled_nothing(train_cli, tmp_path, monkeypatch):
     """A sweep's warm worker: the shapes were compiled by an earlier job in this process, so nothing is compiled
     and setup.csv says warm (not a cold compile of 0 s)."""
     monkeypatch.setattr(compiled, "DEFAULT_BACKEND", "aot_eager")

@@ -182,11 +182,13 @@ class RolloutRunner:
         if not self.enabled:  # auto fell back to eager (evaluate logged why)
             return Preparation()
         new_misses, new_hits = _cache_counts()
-        built = _libraries(cache) > libraries
-        state: CompileCache = "cold" if new_misses > misses or new_hits == hits or built else "warm"
-        how = "compiled anew and cached" if state == "cold" else "loaded from the cache"
+        state: CompileCache
         if compiled_graphs() == graphs:  # a warm worker of a sweep: this process compiled these shapes before
             state, how = "warm", "already compiled in this process"
+        elif new_misses > misses or new_hits == hits or _libraries(cache) > libraries:
+            state, how = "cold", "compiled anew and cached"
+        else:
+            state, how = "warm", "loaded from the cache"
         log.info("compiled the Deep PILCO rollout in %.1f s (%.1f s of CPU; %s in %s)", wall, cpu, how, cache)
         return Preparation(compile_s=wall, compile_cpu_s=cpu, compile_cache=state)
 
