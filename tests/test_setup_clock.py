@@ -71,8 +71,9 @@ def test_a_second_run_in_the_same_process_says_it_compiled_nothing(train_cli, tm
 
 
 @pytest.mark.slow
-def test_a_cold_inductor_compile_is_set_up_time_and_the_next_run_loads_it(train_cli, tmp_path):
-    """Inductor into an empty cache (a cold compile), then the same shapes again (warm: loaded from that cache)."""
+def test_a_cold_inductor_compile_is_set_up_time_and_the_next_run_loads_it(train_cli, tmp_path, recwarn):
+    """Inductor into an empty cache (a cold compile), then the same shapes again (warm: loaded from that cache).
+    The compile shows the user none of inductor's internal deprecation warnings."""
     if not compiled.compiler_available():
         pytest.skip("torch.compile needs a C++ compiler")
     from torch._inductor.utils import clear_caches
@@ -81,6 +82,7 @@ def test_a_cold_inductor_compile_is_set_up_time_and_the_next_run_loads_it(train_
     cache = tmp_path / "cache"
     assert train_cli([*TINY, f"algo.compile_cache={cache}", f"hydra.run.dir={tmp_path / 'cold'}"]) == 0
     cold = _check_clean_clocks(tmp_path / "cold", "cold")
+    assert not [w for w in recwarn if "_prims_common" in str(w.message)]
     assert any(cache.rglob("*.py"))  # the kernels went to algo.compile_cache
     torch._dynamo.reset()  # a new process would start without dynamo's in-memory graphs
     assert train_cli([*TINY, f"algo.compile_cache={cache}", f"hydra.run.dir={tmp_path / 'warm'}"]) == 0

@@ -19,6 +19,7 @@ import logging
 import os
 import shutil
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -67,6 +68,10 @@ INDUCTOR_OPTION_VARIABLES = {
     "cpp_cache_precompile_headers": "TORCHINDUCTOR_CPP_CACHE_PRECOMPILE_HEADERS",
     "cpp_wrapper": "TORCHINDUCTOR_CPP_WRAPPER",
 }
+
+#: a deprecation inside inductor's own lowering code, printed once per compile to the user's console: nothing the
+#: user (or this project) calls, so nothing they can act on; only this message is silenced
+INDUCTOR_INTERNAL_WARNING = r"`torch\._prims_common\.check` is deprecated"
 
 
 def inductor_options() -> dict[str, object]:
@@ -221,6 +226,7 @@ class RolloutRunner:
     def _compiled(self):
         if self._segment is None:
             use_compile_cache(self.cache_path)
+            warnings.filterwarnings("ignore", message=INDUCTOR_INTERNAL_WARNING, category=FutureWarning)
             options: dict[str, Any] | None = inductor_options() if self.backend == "inductor" else None
             self._segment = torch.compile(
                 rollout_segment, fullgraph=True, dynamic=False, backend=self.backend, options=options
