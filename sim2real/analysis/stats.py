@@ -145,17 +145,14 @@ def first_sustained(rewards: np.ndarray, threshold: float, length: int) -> int |
     return int(starts[0]) if starts.size else None
 
 
-#: how zero differences are treated: dropped before ranking (Wilcoxon's own method, scipy's ``wilcox``)
-ZERO_METHOD = "wilcox"
-
-
 @dataclass(frozen=True)
 class PairedTest:
     """A one-sided Wilcoxon signed-rank test of ``first > second``, paired.
 
     Attributes:
-        seeds: pairs with both values; ``zero_differences``: pairs whose rounded difference is 0 (dropped, see
-            :data:`ZERO_METHOD`); ``pairs``: the pairs the test counts (``seeds - zero_differences``).
+        seeds: pairs with both values; ``zero_differences``: pairs whose rounded difference is 0 (dropped before
+            ranking, Wilcoxon's own treatment: scipy's ``zero_method="wilcox"``); ``pairs``: the pairs the test
+            counts (``seeds - zero_differences``).
         mean_difference: mean of ``first - second`` over all ``seeds`` pairs (unrounded).
         statistic: the sum of the ranks of the positive differences (ties share their mean rank).
         p_value: the exact one-sided p (every sign assignment of the ``pairs`` differences enumerated, so ties
@@ -186,11 +183,28 @@ def paired_signed_rank(first: np.ndarray, second: np.ndarray, resolution: float)
     mean = float(np.mean(a - b)) if a.size else float("nan")
     if nonzero.size < 2:
         return PairedTest(a.size, int(a.size - nonzero.size), int(nonzero.size), mean, float("nan"), float("nan"))
-    exact = scipy_stats.PermutationMethod(n_resamples=np.inf)  # every sign assignment: 2**pairs of them
-    result = scipy_stats.wilcoxon(nonzero, zero_method=ZERO_METHOD, alternative="greater", method=exact)
+    # every sign assignment (2**pairs of them), with the statistic evaluated on all of them at once: what
+    # scipy.stats.wilcoxon(method=PermutationMethod(n_resamples=inf)) computes, whose statistic is called once
+    # per sign assignment (a second per test at 13 pairs)
+    result = scipy_stats.permutation_test(
+        (nonzero,),
+        _positive_rank_sum,
+        permutation_type="samples",
+        vectorized=True,
+        n_resamples=np.inf,
+        alternative="greater",
+        axis=-1,
+    )
     return PairedTest(
         a.size, int(a.size - nonzero.size), int(nonzero.size), mean, float(result.statistic), float(result.pvalue)
     )
+
+
+def _positive_rank_sum(differences: np.ndarray, axis: int = -1) -> np.ndarray:
+    """The signed-rank statistic along ``axis``: the sum of the ranks of |d| (ties share their mean rank) over
+    the positive differences d (none is zero here: the caller drops them, as ``zero_method="wilcox"`` does)."""
+    ranks = scipy_stats.rankdata(np.abs(differences), axis=axis)
+    return np.sum(np.where(differences > 0, ranks, 0.0), axis=axis)
 
 
 def holm(p_values: np.ndarray) -> np.ndarray:

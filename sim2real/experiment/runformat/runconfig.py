@@ -22,9 +22,14 @@ def _first_line(err: BaseException) -> str:
     return text.splitlines()[0] if text else type(err).__name__
 
 
+#: PyYAML's safe loader, in C (libyaml) where PyYAML was built with it: the same values, several times faster
+#: (a study's plots read hundreds of configs)
+SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def _load(path: Path) -> object:
     try:
-        return yaml.safe_load(path.read_text(encoding="utf-8"))
+        return yaml.load(path.read_text(encoding="utf-8"), Loader=SAFE_LOADER)
     except OSError as err:
         raise RunConfigError(f"{path} cannot be read ({err.strerror})") from err
     except (yaml.YAMLError, UnicodeDecodeError) as err:
