@@ -1,9 +1,9 @@
 # Deep PILCO for a swing-up from a narrow start (the cart-pole swing-up, PILCO's benchmark): a box action, a
 # saturating reward far from the start. Inherited from algo=pilco and kept on purpose: the whole episode as the
 # horizon (40 steps, 4 s: the reward comes only at the end of a swing-up) and moment matching (one narrow start:
-# PILCO's Gaussian per step). Dropout 0.1 and 100 particles: more of the model's uncertainty, estimated better, so a
-# pole spun through upright over and over (the local optimum) plans worse than one caught there (chosen on seeds
-# 0-2, the docs' Deep PILCO results). The rest are algo=pilco's values.
+# PILCO's Gaussian per step), and its dropout 0.1 with 100 particles here: more of the model's uncertainty,
+# estimated better, so a pole spun through upright over and over (the local optimum) plans worse than one caught
+# there (chosen on seeds 0-2, the docs' Deep PILCO results). The rest are algo=pilco's values.
 defaults:
   - pilco
   - _self_
@@ -11,7 +11,6 @@ defaults:
 name: pilco
 train_episodes: 15
 random_episodes: 1
-dropout: 0.1
 model_iterations: 500
 policy_iterations: 200
 policy_reset: false           # warm-start the policy: a smooth controller improves episode by episode
