@@ -66,9 +66,10 @@ def test_init_from_seeds_the_data_set_from_an_earlier_run(train_cli, tmp_path):
     second = tmp_path / "twin_run"
     args = ["algo=pilco", "case=1v1", "backend=twin", "train.episodes=1", "eval.episodes=0", *FAST]
     assert train_cli([*args, f"algo.init_from={first}", "algo.init_model=true", f"hydra.run.dir={second}"]) == 0
-    episodes = pd.read_csv(second / "episodes.csv")
-    # two seeded episodes end the random phase: the only episode of the second run already learns
-    assert episodes["compute_s"].iloc[0] > 0.05
+    # two seeded episodes end the random phase: the only episode of the second run already learns (read from its
+    # diagnostics, not from how long the episode took, which depends on the machine)
+    diagnostics = pd.read_json(second / "diagnostics.jsonl", lines=True)
+    assert len(diagnostics) == 1 and diagnostics["learned"].iloc[0] == 1.0
     import torch
 
     state = torch.load(second / "checkpoint.pt", weights_only=False)["agent"]
