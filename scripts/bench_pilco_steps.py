@@ -73,6 +73,9 @@ def build_agent(args: argparse.Namespace):
         particles=args.particles,
         horizon=args.horizon,
         policy_hidden=args.policy_hidden,
+        policy_features=args.policy_features,
+        policy_bases=args.policy_bases,
+        covariance=args.covariance,
         random_episodes=1,
         compile="false",
         workers=args.workers,
@@ -209,6 +212,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--discrete", type=int, default=0, help="n discrete actions instead of a box (0: box)")
     parser.add_argument("--hidden", type=lambda s: [int(v) for v in s.split(",")], default=[200, 200])
     parser.add_argument("--policy-hidden", type=lambda s: [int(v) for v in s.split(",")], default=[64, 64])
+    parser.add_argument(
+        "--policy-features", default="mlp", choices=["mlp", "rbf"], help="tanh MLP or radial basis functions"
+    )
+    parser.add_argument("--policy-bases", type=positive_int, default=50, help="radial bases (--policy-features rbf)")
+    parser.add_argument("--covariance", default="full", choices=["full", "diag"], help="moment matching's covariance")
     parser.add_argument("--dropout", type=float, default=0.05)
     parser.add_argument("--batch", type=int, default=100, help="model minibatch")
     parser.add_argument("--particles", type=int, default=10)
@@ -333,8 +341,11 @@ def main(argv: list[str] | None = None) -> None:
             "state_dims": args.state_dims,
             "actions": f"Discrete({args.discrete})" if args.discrete else f"Box({args.action_dims})",
             "hidden": args.hidden,
-            "policy_hidden": args.policy_hidden,
+            "policy_features": args.policy_features,
+            "policy_hidden": args.policy_hidden if args.policy_features == "mlp" else None,
+            "policy_bases": args.policy_bases if args.policy_features == "rbf" else None,
             "policy_parameters": n_params,
+            "covariance": args.covariance,
             "dropout": args.dropout,
             "batch": args.batch,
             "particles": args.particles,

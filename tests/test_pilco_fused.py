@@ -6,7 +6,7 @@ import torch
 from support.rollouts import eager_and_compiled
 from torch.autograd import gradcheck
 
-from sim2real.agents.pilco.fused import moment_match_resample
+from sim2real.agents.pilco.fused import diagonal_resample, moment_match_resample
 from sim2real.agents.pilco.rollout import cholesky_factor, jitter_ladder
 
 LADDER = jitter_ladder(1e-6, 5)
@@ -54,9 +54,26 @@ def test_fused_moment_matching_is_the_plain_computation(kind):
     assert gradcheck(lambda s, w: moment_match_resample(s, w, base, z, LADDER)[0], (states, weights))
 
 
-def test_eager_and_compiled_rollouts_agree_with_box_actions_and_moment_matching(tmp_path):
-    """One policy, a box action, full moment matching: the eager path (2-D transition rows, the fused moment
-    matching) and the plain tensor code that torch.compile traces (aot_eager) give one J and one gradient."""
+def test_fused_diagonal_moment_matching_is_the_plain_computation():
+    states, weights, base, z = _inputs("regular")
+    variance = torch.diagonal(base) + 1e-6
+    fused = diagonal_resample(states, weights, variance, z)
+    mean = weights.unsqueeze(1) @ states
+    plain = mean + z * torch.sqrt(weights.unsqueeze(1) @ (states - mean) ** 2 + variance)
+    assert torch.allclose(fused, plain, rtol=1e-10, atol=1e-12)
+    upstream = torch.randn_like(plain)
+    expected = torch.autograd.grad(plain, (states, weights), upstream)
+    got = torch.autograd.grad(fused, (states, weights), upstream)
+    for g, e in zip(got, expected, strict=True):
+        assert torch.allclose(g, e, rtol=1e-8, atol=1e-10)
+    assert gradcheck(lambda s, w: diagonal_resample(s, w / w.sum(1, keepdim=True), variance, z), (states, weights))
+
+
+@pytest.mark.parametrize(("features", "covariance"), [("mlp", "full"), ("rbf", "full"), ("mlp", "diag")])
+def test_eager_and_compiled_rollouts_agree_with_box_actions_and_moment_matching(tmp_path, features, covariance):
+    """One policy (a tanh MLP or radial basis functions), a box action, moment matching (full or diagonal): the
+    eager path (2-D transition rows, the fused moment matching) and the plain tensor code that torch.compile traces
+    (aot_eager) give one J and one gradient."""
     import gymnasium as gym
     import numpy as np
 
@@ -73,7 +90,7 @@ def test_eager_and_compiled_rollouts_agree_with_box_actions_and_moment_matching(
     task = PilcoSpec(space, gym.spaces.Box(-1.0, 1.0, (1,), np.float32), TaskModel(reward=reward, episode_length=5))
     params = PilcoParams(
         hidden=[16, 16], policy_hidden=[8], particles=6, horizon=4, random_episodes=1, compile="false",
-        model_iterations=5, policy_iterations=2,
+        model_iterations=5, policy_iterations=2, policy_features=features, policy_bases=5, covariance=covariance,
     )  # fmt: skip
     agent = PilcoAgent(params=params, task=task, seed=0)
     rng = np.random.default_rng(0)

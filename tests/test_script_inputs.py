@@ -85,6 +85,7 @@ def test_bench_launchers_compare_refuses_folders_without_jobs(tmp_path, capsys) 
         ("bench_pilco_steps", ["--batch", "-5"], "--batch must be at least 1, got -5"),
         ("bench_pilco_steps", ["--dropout", "nan"], "--dropout must be in [0, 1), got nan"),
         ("bench_pilco_steps", ["--max-segment", "0"], "--max-segment: must be at least 1, got 0"),
+        ("bench_pilco_steps", ["--policy-bases", "0"], "--policy-bases: must be at least 1, got 0"),
         ("bench_pilco_steps", ["--discrete", "1"], "--discrete is 0 (a box) or >= 2"),
         ("bench_pilco", ["--episodes", "-1"], "--episodes must be at least 1, got -1"),
         ("bench_pilco", ["--jobs", "0"], "--jobs must be at least 1, got 0"),

@@ -482,6 +482,8 @@ class PilcoAgent:
                 action_high=shape.action_high,
                 logit_bound=self.params.logit_bound,
                 input_gain=self.params.policy_input_gain,
+                features=str(self.params.policy_features),
+                bases=self.params.policy_bases,
             )
 
     def _novelty_prior(self, visited: np.ndarray | None = None) -> NoveltyPrior | None:

@@ -1,4 +1,4 @@
-"""Moment matching with a full covariance as one autograd node with a hand-written backward pass (eager only).
+"""Moment matching as one autograd node with a hand-written backward pass (eager only), full or diagonal.
 
 Eagerly, a rollout step is a hundred or more tiny tensor operations, and at the sizes of a policy search (tens of
 particles, a few state dims) their dispatch and autograd bookkeeping cost more than their arithmetic. The
@@ -89,3 +89,38 @@ def moment_match_resample(
     diagonal_only = failed if failed is not None and bool(failed.any()) else None
     particles = _Resample.apply(states, weights, mean, diff, factor, z, diagonal_only)
     return particles, retries, failed
+
+
+class _DiagonalResample(torch.autograd.Function):
+    """mean + std * z_k with a diagonal covariance, differentiable in (states, weights)."""
+
+    @staticmethod
+    def forward(
+        ctx: Any, states: torch.Tensor, weights: torch.Tensor, base: torch.Tensor, z: torch.Tensor
+    ) -> torch.Tensor:
+        w = weights.unsqueeze(1)  # (P, 1, N)
+        mean = torch.bmm(w, states)  # (P, 1, D)
+        diff = states - mean
+        std = torch.sqrt(torch.bmm(w, diff * diff) + base)
+        ctx.save_for_backward(weights, mean, diff, std, z)
+        return torch.addcmul(mean, z, std)
+
+    @staticmethod
+    @once_differentiable
+    def backward(ctx: Any, grad: torch.Tensor) -> tuple[torch.Tensor | None, ...]:
+        weights, mean, diff, std, z = ctx.saved_tensors
+        g_mean = grad.sum(1, keepdim=True)  # (P, 1, D)
+        g_var = (grad * z).sum(1, keepdim=True) / (2.0 * std)
+        # var = sum_n w_n d_n^2 with sum_n w_n d_n = 0: the mean's own path into var contributes nothing
+        g_states = weights.unsqueeze(-1) * torch.addcmul(g_mean, diff, g_var, value=2.0)
+        g_weights = None
+        if ctx.needs_input_grad[1]:
+            g_weights = (diff * (diff * g_var + g_mean)).sum(-1) + (mean * g_mean).sum(-1)
+        return g_states, g_weights, None, None
+
+
+def diagonal_resample(states: torch.Tensor, weights: torch.Tensor, base: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+    """K particles (P, K, D) mean + std * z_k from weighted next states ``states`` (P, N, D), ``weights`` (P, N)
+    (summing to 1 per policy): the weighted mean and variance per dim, ``base`` (D,: the noise's variance and the
+    jitter) added to the variance; ``z`` (K, D) standard-normal draws."""
+    return _DiagonalResample.apply(states, weights, base, z)

@@ -22,6 +22,13 @@ class Covariance(StrEnum):
     diag = "diag"
 
 
+class PolicyFeatures(StrEnum):
+    """What the policy computes from its input: tanh MLP layers, or Gaussian radial basis functions (PILCO's)."""
+
+    mlp = "mlp"
+    rbf = "rbf"
+
+
 class ClassInput(StrEnum):
     """What the categorical heads read: the predicted next state, or the transition net's features."""
 
@@ -81,7 +88,7 @@ COMPILE_MODES = ("auto", "true", "false")
 #: the fields each range rule applies to
 _AT_LEAST_ONE = (
     *("train_episodes", "random_episodes", "model_iterations", "policy_iterations", "model_batch"),
-    *("crn_steps", "cmaes_generations", "workers", "novelty_capacity"),
+    *("crn_steps", "cmaes_generations", "workers", "novelty_capacity", "policy_bases"),
 )
 _POSITIVE = (
     "policy_input_gain",
@@ -138,7 +145,11 @@ class PilcoParams:
     known_feasible: bool = True
 
     # --- policy ---
+    #: the policy's features: ``mlp`` (tanh layers of ``policy_hidden``) or ``rbf`` (``policy_bases`` Gaussian
+    #: bases with learned centres and one learned lengthscale per input, then a linear layer: PILCO's policy)
+    policy_features: PolicyFeatures = PolicyFeatures.mlp
     policy_hidden: list[int] = field(default_factory=lambda: [64, 64])  #: policy net hidden widths (tanh)
+    policy_bases: int = 50  #: radial basis functions of ``policy_features: rbf``
     policy_lr: float = 1e-2  #: the policy's Adam learning rate (optimizer = adam)
     policy_iterations: int = 60  #: Adam steps per episode (optimizer = adam)
     policy_reset: bool = True  #: re-initialise policy and its optimiser before every update (else warm start)
@@ -228,6 +239,7 @@ class PilcoParams:
         self.noise = as_choice("algo.noise", self.noise, NoiseEstimate)
         self.optimizer = as_choice("algo.optimizer", self.optimizer, Optimizer)
         self.covariance = as_choice("algo.covariance", self.covariance, Covariance)
+        self.policy_features = as_choice("algo.policy_features", self.policy_features, PolicyFeatures)
         self.compare_starts = as_choice("algo.compare_starts", self.compare_starts, CompareStarts)
         if self.start_distribution is not None:
             self.start_distribution = as_choice("algo.start_distribution", self.start_distribution, StartDistribution)

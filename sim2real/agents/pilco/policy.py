@@ -42,12 +42,14 @@ class PolicyHead:
 
     ``low`` / ``high``: (Da,) box bounds (unused for discrete actions); ``logit_bound``: logits = b tanh(raw / b).
     A box action is centre + half_range tanh(raw), with centre = (low + high) / 2 and half_range = (high - low) / 2.
+    ``features``: what the layers before the outputs are (``mlp`` or ``rbf``, :func:`population_layers`).
     """
 
     discrete: bool
     low: torch.Tensor
     high: torch.Tensor
     logit_bound: float | None
+    features: str = "mlp"
     centre: torch.Tensor = field(init=False, repr=False)
     half_range: torch.Tensor = field(init=False, repr=False)
 
@@ -63,14 +65,26 @@ class PolicyHead:
         return torch.addcmul(self.centre, self.half_range, torch.tanh(out))
 
 
-#: one layer of a policy population, as the batched product wants it: weight (P, in, out), bias (P, 1, out)
+#: one layer of a policy population, as the batched product wants it: weight (P, in, out), bias (P, 1, out); for
+#: radial basis features, centres (P, M, in) and inverse lengthscales (P, 1, in)
 Layer = tuple[torch.Tensor, torch.Tensor]
 
 
-def population_layers(params: list[torch.Tensor]) -> list[Layer]:
-    """``params`` (weights (P, out, in) and biases (P, out), alternating) as :data:`Layer` s, once per rollout
-    rather than once per step."""
+def population_layers(params: list[torch.Tensor], features: str = "mlp") -> list[Layer]:
+    """``params`` as :data:`Layer` s, once per rollout rather than once per step. ``mlp``: weights (P, out, in) and
+    biases (P, out), alternating. ``rbf``: centres (P, M, in), log inverse lengthscales (P, in), then the output
+    layer's weight (P, out, M) and bias (P, out)."""
+    if features == "rbf":
+        centres, log_gain, weight, bias = params
+        return [(centres, log_gain.exp().unsqueeze(1)), (weight.transpose(1, 2), bias.unsqueeze(1))]
     return [(params[i].transpose(1, 2), params[i + 1].unsqueeze(1)) for i in range(0, len(params), 2)]
+
+
+def radial_basis(h: torch.Tensor, layer: Layer) -> torch.Tensor:
+    """exp(-|(h - c_m) / l|^2 / 2) (P, N, M) of inputs h (P|1, N, in) for bases c (P, M, in), lengthscales l."""
+    centres, gain = layer
+    scaled = (h.unsqueeze(2) - centres.unsqueeze(1)) * gain.unsqueeze(1)  # (P, N, M, in)
+    return torch.exp(-0.5 * scaled.pow(2).sum(-1))
 
 
 def population_linear(h: torch.Tensor, layer: Layer) -> torch.Tensor:
@@ -82,8 +96,11 @@ def population_linear(h: torch.Tensor, layer: Layer) -> torch.Tensor:
 
 
 def layers_forward(layers: list[Layer], inputs: torch.Tensor, head: PolicyHead) -> torch.Tensor:
-    """Outputs (P, N, A) of a population of tanh MLPs (:func:`population_layers`) on inputs (P|1, N, in)."""
+    """Outputs (P, N, A) of a population of tanh MLPs or radial basis networks (:func:`population_layers`) on
+    inputs (P|1, N, in)."""
     h = inputs
+    if head.features == "rbf":
+        return head(population_linear(radial_basis(h, layers[0]), layers[1]))
     for i, layer in enumerate(layers):
         h = population_linear(h, layer)
         if i < len(layers) - 1:
@@ -96,11 +113,16 @@ def policy_forward(params: list[torch.Tensor], inputs: torch.Tensor, head: Polic
 
     ``params`` alternate weights (P, out, in) and biases (P, out), layer by layer; hidden layers are tanh.
     """
-    return layers_forward(population_layers(params), inputs, head)
+    return layers_forward(population_layers(params, head.features), inputs, head)
 
 
-def fold_input(params: list[torch.Tensor], centre: torch.Tensor, gain: torch.Tensor) -> list[torch.Tensor]:
-    """The same population acting on raw inputs x instead of (x - centre) * gain: first layer folded."""
+def fold_input(
+    params: list[torch.Tensor], centre: torch.Tensor, gain: torch.Tensor, features: str = "mlp"
+) -> list[torch.Tensor]:
+    """The same population acting on raw inputs x instead of (x - centre) * gain (gain > 0): first layer folded
+    (``rbf``: (x - centre) * gain - c = (x - centre - c / gain) * gain, so centres and inverse lengthscales)."""
+    if features == "rbf":
+        return [centre + params[0] / gain, params[1] + torch.log(gain), *params[2:]]
     weight = params[0] * gain
     bias = params[1] - (weight * centre).sum(-1)
     return [weight, bias, *params[2:]]
@@ -111,6 +133,9 @@ class Policy(nn.Module):
 
     ``action_low`` / ``action_high`` bound box actions through tanh; they are unused for discrete actions.
     Inputs are the scaled state (and class probabilities), multiplied by ``input_gain`` before the first layer.
+    ``features``: ``mlp`` (tanh layers of widths ``hidden``) or ``rbf`` (``bases`` Gaussian radial basis functions,
+    PILCO's policy: centres drawn uniformly over [-1, 1] of the scaled input, lengthscales 1 there, whatever the
+    gain; output weights 0.1 N(0, 1)).
     """
 
     action_low: torch.Tensor  #: (Da,) env units
@@ -127,17 +152,26 @@ class Policy(nn.Module):
         action_high: torch.Tensor | None = None,
         logit_bound: float | None = None,
         input_gain: float = 1.0,
+        features: str = "mlp",
+        bases: int = 50,
     ):
         super().__init__()
         layers: list[nn.Module] = []
-        sizes = [n_inputs, *hidden]
+        sizes = [n_inputs, *hidden] if features == "mlp" else [bases]
+        if features == "rbf":  # registered before ``net``: parameters() lists them first (population_layers)
+            self.centres = nn.Parameter((torch.rand(bases, n_inputs) * 2.0 - 1.0) * input_gain)
+            self.log_gain = nn.Parameter(torch.full((n_inputs,), -math.log(input_gain)))
         for a, b in itertools.pairwise(sizes):
             layers += [nn.Linear(a, b), nn.Tanh()]
         last = nn.Linear(sizes[-1], n_outputs)
         with torch.no_grad():  # start close to uniform (discrete) or the box centre
-            last.weight.mul_(0.1)
+            if features == "rbf":
+                last.weight.normal_(0.0, 0.1)
+            else:
+                last.weight.mul_(0.1)
             last.bias.zero_()
         self.net = nn.Sequential(*layers, last)
+        self.features = features
         self.discrete = discrete
         self.logit_bound = logit_bound
         self.input_gain = float(input_gain)
@@ -148,7 +182,7 @@ class Policy(nn.Module):
 
     @property
     def head(self) -> PolicyHead:
-        return PolicyHead(self.discrete, self.action_low, self.action_high, self.logit_bound)
+        return PolicyHead(self.discrete, self.action_low, self.action_high, self.logit_bound, self.features)
 
     @property
     def n_parameters(self) -> int:

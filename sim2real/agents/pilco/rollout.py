@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import torch
 from torch.nn import functional as F
 
-from sim2real.agents.pilco.fused import moment_match_resample
+from sim2real.agents.pilco.fused import diagonal_resample, moment_match_resample
 from sim2real.agents.pilco.model import DropoutDynamics, FrozenDynamics
 from sim2real.agents.pilco.novelty import NoveltyPrior
 from sim2real.agents.pilco.policy import Layer, PolicyHead, fold_input, layers_forward, population_layers
@@ -281,8 +281,9 @@ def _resample(
 
     The counters are None where nothing can fail (no Cholesky factor) or, eagerly, where the first jitter worked
     for every policy. Compiled, the tiny products are elementwise sums (they fuse) and the counters are tensors
-    (one graph whatever happens); eagerly, full moment matching is one autograd node
-    (:func:`~sim2real.agents.pilco.fused.moment_match_resample`)."""
+    (one graph whatever happens); eagerly, moment matching is one autograd node (full:
+    :func:`~sim2real.agents.pilco.fused.moment_match_resample`; diagonal:
+    :func:`~sim2real.agents.pilco.fused.diagonal_resample`)."""
     noise_var = model.noise_var
     p, k, b, d = next_state.shape
     if not cfg.moment_matching:  # per-particle Gaussian of its own action mixture, diagonal
@@ -297,9 +298,7 @@ def _resample(
     if not torch.compiler.is_compiling():
         if cfg.covariance == "full":
             return moment_match_resample(flat, w.view(p, k * b), model.noise_diag(), z, cfg.jitter_ladder)
-        mean = w @ flat  # (P, 1, Dc)
-        var = (w @ (flat - mean) ** 2) + noise_var
-        return mean + z * torch.sqrt(var + cfg.jitter_ladder[0]), None, None
+        return diagonal_resample(flat, w.view(p, k * b), noise_var + cfg.jitter_ladder[0], z), None, None
     mean = (w.transpose(1, 2) * flat).sum(1, keepdim=True)  # (P, 1, Dc)
     diff = flat - mean
     weighted = diff * w.transpose(1, 2)
@@ -420,7 +419,8 @@ def expected_return(
     the horizon runs as segments of ``steps_per_segment`` steps (default: all in one).
     """
     cfg, model = problem.settings, problem.model
-    layers = population_layers(fold_input(params, problem.policy_centre, problem.policy_gain))
+    features = problem.head.features
+    layers = population_layers(fold_input(params, problem.policy_centre, problem.policy_gain, features), features)
     p, k = params[0].shape[0], noise.start_states.shape[0]
     state = noise.start_states.unsqueeze(0).expand(p, *noise.start_states.shape).contiguous()
     class_in = []
