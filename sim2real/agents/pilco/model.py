@@ -245,9 +245,11 @@ class FrozenDynamics:
 
     def transposed(self) -> dict[str, torch.Tensor]:
         """The transition's weights as (in, out) matrices for 2-D products, made once per snapshot: ``state``,
-        ``class`` (with categorical inputs), ``hidden0``, ``hidden1``, ... and ``delta``."""
+        ``class`` (with categorical inputs), ``action`` (a box action's, (A, h)), ``hidden0``, ``hidden1``, ... and
+        ``delta``."""
         if "state" not in self._derived:
             self._derived["state"] = self.state_w.T.contiguous()
+            self._derived["action"] = self.action_w.T.contiguous()
             if self.class_w is not None:
                 self._derived["class"] = self.class_w.T.contiguous()
             for i, (weight, _) in enumerate(self.hidden):

@@ -65,26 +65,30 @@ class PolicyHead:
         return torch.addcmul(self.centre, self.half_range, torch.tanh(out))
 
 
-#: one layer of a policy population, as the batched product wants it: weight (P, in, out), bias (P, 1, out); for
-#: radial basis features, centres (P, M, in) and inverse lengthscales (P, 1, in)
+#: one layer of a policy population, as the batched product wants it: weight (P, in, out), bias (P, 1, out)
 Layer = tuple[torch.Tensor, torch.Tensor]
 
 
 def population_layers(params: list[torch.Tensor], features: str = "mlp") -> list[Layer]:
     """``params`` as :data:`Layer` s, once per rollout rather than once per step. ``mlp``: weights (P, out, in) and
     biases (P, out), alternating. ``rbf``: centres (P, M, in), log inverse lengthscales (P, in), then the output
-    layer's weight (P, out, M) and bias (P, out)."""
+    layer's weight (P, out, M) and bias (P, out); the bases become one linear layer of [h, h^2] (:func:`radial_basis`).
+    """
     if features == "rbf":
         centres, log_gain, weight, bias = params
-        return [(centres, log_gain.exp().unsqueeze(1)), (weight.transpose(1, 2), bias.unsqueeze(1))]
+        gain2 = (2.0 * log_gain).exp().unsqueeze(1)  # (P, 1, in): inverse squared lengthscales
+        # -|g (h - c)|^2 / 2 = sum_i g_i^2 c_i h_i - g_i^2 h_i^2 / 2 - g_i^2 c_i^2 / 2: linear in [h, h^2]
+        linear = torch.cat([gain2 * centres, (-0.5 * gain2).expand_as(centres)], -1).transpose(1, 2)  # (P, 2in, M)
+        offset = (-0.5 * gain2 * centres.pow(2)).sum(-1).unsqueeze(1)  # (P, 1, M)
+        return [(linear, offset), (weight.transpose(1, 2), bias.unsqueeze(1))]
     return [(params[i].transpose(1, 2), params[i + 1].unsqueeze(1)) for i in range(0, len(params), 2)]
 
 
 def radial_basis(h: torch.Tensor, layer: Layer) -> torch.Tensor:
-    """exp(-|(h - c_m) / l|^2 / 2) (P, N, M) of inputs h (P|1, N, in) for bases c (P, M, in), lengthscales l."""
-    centres, gain = layer
-    scaled = (h.unsqueeze(2) - centres.unsqueeze(1)) * gain.unsqueeze(1)  # (P, N, M, in)
-    return torch.exp(-0.5 * scaled.pow(2).sum(-1))
+    """exp(-|(h - c_m) / l|^2 / 2) (P, N, M) of inputs h (P|1, N, in) for bases c (P, M, in) with lengthscales l
+    (per input), computed as exp of a linear layer of [h, h^2] (``layer`` from :func:`population_layers`): a few
+    operations per call where the differences to every centre would be a (P, N, M, in) tensor."""
+    return torch.exp(population_linear(torch.cat([h, h * h], -1), layer))
 
 
 def population_linear(h: torch.Tensor, layer: Layer) -> torch.Tensor:

@@ -183,17 +183,20 @@ def cholesky_factor(cov: torch.Tensor, ladder: tuple[float, ...]) -> tuple[torch
 
 def _branch(
     problem: RolloutProblem, layers: list[Layer], state: torch.Tensor, class_in: list[torch.Tensor], gumbel_t
-) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+) -> tuple[torch.Tensor | None, torch.Tensor, torch.Tensor]:
     """(first-layer action term (P|1, K|1, B, h), action rows for the reward (P, K, B, A), weights (P, K, B)).
 
-    Weights sum to 1 over K x B per policy.
+    Weights sum to 1 over K x B per policy. The term is None for a box action of one policy, eagerly: the
+    transition multiplies the raw action itself (:func:`_transition_rows`).
     """
     cfg, model = problem.settings, problem.model
     inputs = torch.cat([state, *class_in], dim=-1) if class_in else state
     out = layers_forward(layers, inputs, problem.head)  # (P, K, A): probabilities or box actions
     p, k, n = out.shape
     if not problem.head.discrete:  # a box action, raw units (the model's encoding is folded into action_w)
-        return F.linear(out, model.action_w).unsqueeze(2), out.unsqueeze(2), torch.full((1, 1, 1), 1.0 / k)
+        box = out.unsqueeze(2)
+        term = None if p == 1 and not torch.compiler.is_compiling() else F.linear(box, model.action_w)
+        return term, box, torch.full((1, 1, 1), 1.0 / k)
     if cfg.relaxation == "expectation":
         eye = torch.eye(n).expand(p, k, n, n)
         return model.action_w.view(1, 1, n, -1), eye, out / k
@@ -214,21 +217,25 @@ def _transition(
     model: FrozenDynamics,
     state: torch.Tensor,
     class_in: list[torch.Tensor],
-    action_term: torch.Tensor,
+    action_term: torch.Tensor | None,
     masks,
     *,
+    box_actions: torch.Tensor | None = None,
     feasible: FeasibleFn | None = None,
     class_heads: bool = True,
 ) -> tuple[torch.Tensor, list[torch.Tensor]]:
     """Next states (P, K, B, Dc) and class probabilities [(P, K, B, C_j)] of one sampled network per particle.
 
-    With ``feasible``, a next state that cannot occur is replaced by the state the move started from (the
+    ``action_term``: the first layer's action term (:func:`_branch`), or None with ``box_actions`` (1, K, 1, A),
+    raw. With ``feasible``, a next state that cannot occur is replaced by the state the move started from (the
     observation net then reads that one). ``class_heads`` False: no class probabilities (an empty list)."""
     n_hidden = len(model.hidden)
-    one_row = state.shape[0] == 1 and action_term.shape[1:3] == (state.shape[1], 1)  # P = 1, one branch
-    if one_row and not torch.compiler.is_compiling():
-        next_state, h = _transition_rows(model, state, class_in, action_term, masks[: 1 + n_hidden])
+    one_row = state.shape[0] == 1 and (action_term is None or action_term.shape[1:3] == (state.shape[1], 1))
+    if one_row and not torch.compiler.is_compiling():  # P = 1, one branch
+        next_state, h = _transition_rows(model, state, class_in, action_term, masks[: 1 + n_hidden], box_actions)
     else:
+        if action_term is None:
+            raise ValueError("a batched transition needs the first layer's action term")
         first = F.linear(state, model.state_w, model.first_b)
         if model.class_w is not None:
             first = first + F.linear(torch.cat(class_in, -1), model.class_w)
@@ -255,11 +262,13 @@ def _transition_rows(
     model: FrozenDynamics,
     state: torch.Tensor,
     class_in: list[torch.Tensor],
-    action_term: torch.Tensor,
+    action_term: torch.Tensor | None,
     masks: list[torch.Tensor],
+    box_actions: torch.Tensor | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """The transition network for one policy and one branch (P = 1, B = 1), eagerly: the same products on the K
-    particles as rows of 2-D matrices (fewer operations than the batched form). Returns the next states
+    particles as rows of 2-D matrices (fewer operations than the batched form); the first layer's action term, or
+    with ``action_term`` None the raw ``box_actions`` (1, K, 1, A) times their weights. Returns the next states
     (1, K, 1, Dc) and the last hidden features (1, K, 1, h)."""
     k = state.shape[1]
     rows = state.view(k, -1)
@@ -267,7 +276,13 @@ def _transition_rows(
     pre = torch.addmm(model.first_b, rows, t["state"])
     if model.class_w is not None:
         pre = torch.addmm(pre, torch.cat(class_in, -1).view(k, -1), t["class"])
-    h = F.relu(pre + action_term.view(k, -1)) * masks[0].view(k, -1)
+    if action_term is None:
+        if box_actions is None:
+            raise ValueError("the transition needs the action term or the raw box actions")
+        pre = torch.addmm(pre, box_actions.view(k, -1), t["action"])
+    else:
+        pre = pre + action_term.view(k, -1)
+    h = F.relu(pre) * masks[0].view(k, -1)
     for i, ((_, bias), mask) in enumerate(zip(model.hidden, masks[1:], strict=True)):
         h = F.relu(torch.addmm(bias, h, t[f"hidden{i}"])) * mask.view(k, -1)
     next_rows = rows + torch.addmm(model.delta_b, h, t["delta"])
@@ -344,7 +359,14 @@ def rollout_step(
     prior = problem.prior
     kernel = prior is not None and prior.kernel_classes  # the observed classes replace the class heads
     next_state, probs = _transition(
-        model, state, class_in, action_term, masks, feasible=problem.feasible, class_heads=not kernel
+        model,
+        state,
+        class_in,
+        action_term,
+        masks,
+        box_actions=None if problem.head.discrete else actions,
+        feasible=problem.feasible,
+        class_heads=not kernel,
     )
     if prior is not None:
         probs = prior.blend(next_state, probs)
