@@ -17,7 +17,7 @@ from support.cli import TRAIN, start_train, subprocess_env, wait_for_rows
 from sim2real.apps.emulator.faults import EmulatorFaults
 from sim2real.apps.emulator.server import RobotEmulator
 from sim2real.apps.signals import stop_signals
-from sim2real.core.stopping import StopRequested, stop_reason
+from sim2real.core.stopping import StopRequested, requested_stop, stop_reason, stop_signals_deferred
 from sim2real.experiment.factory import build_world
 from sim2real.robots.sim import SimParams
 
@@ -159,3 +159,43 @@ def test_an_ignored_signal_stays_ignored() -> None:
 def test_plain_ctrl_c_keeps_its_exit_code() -> None:
     assert stop_reason(KeyboardInterrupt()) == ("interrupted (Ctrl-C)", 130)
     assert stop_reason(StopRequested(signal.SIGHUP))[1] == 129
+
+
+def _stop_replaced_by_cleanup_error() -> None:
+    """What Hydra's config reader does when a stop lands in ``open``: its ``finally`` raises an error of its own."""
+    try:
+        raise StopRequested(signal.SIGTERM)
+    finally:
+        raise UnboundLocalError("cannot access local variable 'f' where it is not associated with a value")
+
+
+def test_a_stop_that_a_librarys_clean_up_replaced_is_still_found() -> None:
+    with pytest.raises(UnboundLocalError) as caught:
+        _stop_replaced_by_cleanup_error()
+    stop = requested_stop(caught.value)
+    assert isinstance(stop, StopRequested) and stop.signum == signal.SIGTERM
+    assert requested_stop(ValueError("unrelated")) is None
+
+
+def test_a_stop_in_set_up_hidden_by_another_error_stops_the_run_and_leaves_no_run_dir(tmp_path, capsys) -> None:
+    from sim2real.apps.launch import run_fresh
+
+    run_dir = tmp_path / "outputs" / "run"
+
+    def config():
+        _stop_replaced_by_cleanup_error()
+
+    assert run_fresh(config, run_dir, program="sim2real-train") == 128 + signal.SIGTERM
+    assert "stopped by SIGTERM while setting up; nothing was recorded" in capsys.readouterr().err
+    assert not run_dir.exists()
+
+
+def test_stop_signals_held_back_in_a_block_are_raised_as_it_ends() -> None:
+    import os
+
+    finished = False
+    with stop_signals("sim2real-train"), pytest.raises(StopRequested) as stopped, stop_signals_deferred():
+        os.kill(os.getpid(), signal.SIGTERM)  # the handler is installed: this stops nothing but the block
+        time.sleep(0.05)
+        finished = True
+    assert finished and stopped.value.signum == signal.SIGTERM

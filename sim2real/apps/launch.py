@@ -27,7 +27,7 @@ from omegaconf import DictConfig
 
 from sim2real.agents.base import prepare_agent
 from sim2real.apps.guard import created_folders, record_job
-from sim2real.core.stopping import stop_reason
+from sim2real.core.stopping import requested_stop, stop_reason
 from sim2real.experiment.factory import BuiltRun, RunSetupError, build_run
 from sim2real.experiment.runformat.layout import RunDir
 from sim2real.experiment.runner.run import STOPPED_EXIT, CannotResume, RunStopped, run_training
@@ -133,14 +133,26 @@ def run_fresh(
         code = STOPPED_EXIT
     except KeyboardInterrupt as err:  # a stop signal while setting up
         discard()
-        reason, code = stop_reason(err)
-        print(f"{program}: {reason} while setting up; nothing was recorded (the run dir is removed)", file=sys.stderr)
-    except OSError as err:  # the run dir cannot be written (a full disk, a read-only one) while setting up
-        discard()
-        print(f"{program}: cannot set up the run in {run_dir}: {err}; nothing was recorded", file=sys.stderr)
-        code = STOPPED_EXIT
+        code = _stopped_while_setting_up(program, err)
+    except Exception as err:
+        if (stop := requested_stop(err)) is None:
+            if isinstance(err, OSError):  # the run dir cannot be written (a full disk, a read-only one)
+                discard()
+                print(f"{program}: cannot set up the run in {run_dir}: {err}; nothing was recorded", file=sys.stderr)
+                code = STOPPED_EXIT
+            else:
+                raise
+        else:  # a stop signal that a library's clean-up turned into another error
+            discard()
+            code = _stopped_while_setting_up(program, stop)
     if multirun:
         _note_job(run_dir, skipped=False)
+    return code
+
+
+def _stopped_while_setting_up(program: str, err: KeyboardInterrupt) -> int:
+    reason, code = stop_reason(err)
+    print(f"{program}: {reason} while setting up; nothing was recorded (the run dir is removed)", file=sys.stderr)
     return code
 
 

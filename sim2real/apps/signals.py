@@ -15,7 +15,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
 
-from sim2real.core.stopping import STOP_SIGNALS, StopRequested
+from sim2real.core.stopping import STOP_SIGNALS, StopRequested, hold_back_stop
 
 
 class _Handler:
@@ -30,7 +30,8 @@ class _Handler:
                   file=sys.stderr, flush=True)  # fmt: skip
             return
         self.stopping = True
-        raise StopRequested(signum)
+        if not hold_back_stop(signum):  # inside stop_signals_deferred: raised as that block ends
+            raise StopRequested(signum)
 
 
 @contextmanager

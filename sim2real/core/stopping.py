@@ -10,6 +10,9 @@ resume command) handles them alike. The exit code is the shell's for a death by 
 from __future__ import annotations
 
 import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 #: the signals that stop a run cleanly (SIGKILL cannot be caught: a killed run resumes from its last checkpoint)
 STOP_SIGNALS: tuple[signal.Signals, ...] = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
@@ -38,3 +41,50 @@ def stop_reason(err: KeyboardInterrupt) -> tuple[str, int]:
     name = signal.Signals(signum).name
     why = " (the terminal or SSH session closed)" if signum == signal.SIGHUP else ""
     return f"stopped by {name}{why}", 128 + signum
+
+
+def requested_stop(err: BaseException) -> StopRequested | None:
+    """The stop request behind ``err``: ``err`` itself, or one that a library's clean-up replaced by another error
+    (Python keeps it as the new error's ``__context__``); None when no stop signal is involved."""
+    seen: set[int] = set()
+    current: BaseException | None = err
+    while current is not None and id(current) not in seen:
+        if isinstance(current, StopRequested):
+            return current
+        seen.add(id(current))
+        current = current.__cause__ or current.__context__
+    return None
+
+
+class _Deferral:
+    """Whether the main thread is in a block that holds stop signals back, and the signal that came meanwhile."""
+
+    depth = 0
+    pending: int | None = None
+
+
+def hold_back_stop(signum: int) -> bool:
+    """For the programs' signal handler: True (the stop is noted, raised later) inside
+    :func:`stop_signals_deferred`, else False (raise it now)."""
+    if _Deferral.depth == 0:
+        return False
+    _Deferral.pending = _Deferral.pending or int(signum)
+    return True
+
+
+@contextmanager
+def stop_signals_deferred() -> Iterator[None]:
+    """Hold the stop signals back for the block (short library work whose clean-up a stop raised inside would
+    break, such as Hydra reading a config file); one that came meanwhile is raised as the block ends. Main thread
+    only; elsewhere nothing changes."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    _Deferral.depth += 1
+    try:
+        yield
+    finally:
+        _Deferral.depth -= 1
+        if _Deferral.depth == 0 and _Deferral.pending is not None:
+            signum, _Deferral.pending = _Deferral.pending, None
+            raise StopRequested(signum)

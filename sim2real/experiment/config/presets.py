@@ -16,6 +16,7 @@ from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from sim2real.core.errors import ConfigError
+from sim2real.core.stopping import stop_signals_deferred
 
 T = TypeVar("T")
 
@@ -46,11 +47,12 @@ def _composed_option(group: str, name: str) -> dict[str, Any]:
     from sim2real.experiment.config.schema import register_configs
 
     register_configs()
-    if GlobalHydra.instance().is_initialized():  # inside sim2real-train: compose with the app's search path
-        composed = compose(config_name=f"{group}/{name}")
-    else:
-        with initialize_config_module(version_base="1.3", config_module="sim2real.conf"):
+    with stop_signals_deferred():  # a stop inside Hydra's file reading would surface as its own clean-up's error
+        if GlobalHydra.instance().is_initialized():  # inside sim2real-train: compose with the app's search path
             composed = compose(config_name=f"{group}/{name}")
+        else:
+            with initialize_config_module(version_base="1.3", config_module="sim2real.conf"):
+                composed = compose(config_name=f"{group}/{name}")
     node = OmegaConf.select(composed, _PACKAGES.get(group, group))
     values: dict[str, Any] = OmegaConf.to_container(node, resolve=False, enum_to_str=True)  # type: ignore[assignment]
     if (schema := _primary_schema(group)) is None:
