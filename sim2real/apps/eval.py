@@ -25,10 +25,8 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from sim2real.apps.guard import discard_hydra_leftovers
 from sim2real.apps.launch import CONFIG_ERROR_EXIT, run_fresh
-from sim2real.apps.signals import stop_signals
-from sim2real.core.stopping import requested_stop, stop_reason
+from sim2real.apps.signals import program_stops
 from sim2real.experiment.config.schema import TrainConfig, TransferMode, TransferSection, register_configs
 from sim2real.experiment.factory import RunSetupError
 from sim2real.experiment.runformat.layout import RunDir
@@ -107,22 +105,8 @@ def main() -> None:
     register_configs()
     if not OmegaConf.has_resolver(LABEL_RESOLVER):
         OmegaConf.register_new_resolver(LABEL_RESOLVER, run_label)
-    with stop_signals("sim2real-eval"):
-        try:
-            _hydra_main()
-        except KeyboardInterrupt as err:  # a stop signal in Hydra's own work, before or after the run
-            _exit_stopped(err)
-        except Exception as err:  # ... that a library's clean-up turned into another error
-            if (stop := requested_stop(err)) is None:
-                raise
-            _exit_stopped(stop)
-
-
-def _exit_stopped(err: KeyboardInterrupt) -> None:
-    reason, code = stop_reason(err)
-    discard_hydra_leftovers()
-    print(f"sim2real-eval: {reason}", file=sys.stderr)
-    sys.exit(code)
+    with program_stops("sim2real-eval"):
+        _hydra_main()
 
 
 if __name__ == "__main__":

@@ -135,16 +135,15 @@ def run_fresh(
         discard()
         code = _stopped_while_setting_up(program, err)
     except Exception as err:
-        if (stop := requested_stop(err)) is None:
-            if isinstance(err, OSError):  # the run dir cannot be written (a full disk, a read-only one)
-                discard()
-                print(f"{program}: cannot set up the run in {run_dir}: {err}; nothing was recorded", file=sys.stderr)
-                code = STOPPED_EXIT
-            else:
-                raise
-        else:  # a stop signal that a library's clean-up turned into another error
-            discard()
+        stop = requested_stop(err)
+        if stop is None and not isinstance(err, OSError):
+            raise
+        discard()
+        if stop is not None:  # a stop signal that a library's clean-up turned into another error
             code = _stopped_while_setting_up(program, stop)
+        else:  # the run dir cannot be written (a full disk, a read-only one) while setting up
+            print(f"{program}: cannot set up the run in {run_dir}: {err}; nothing was recorded", file=sys.stderr)
+            code = STOPPED_EXIT
     if multirun:
         _note_job(run_dir, skipped=False)
     return code

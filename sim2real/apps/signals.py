@@ -15,7 +15,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
 
-from sim2real.core.stopping import STOP_SIGNALS, StopRequested, hold_back_stop
+from sim2real.apps.guard import discard_hydra_leftovers
+from sim2real.core.stopping import STOP_SIGNALS, StopRequested, hold_back_stop, requested_stop, stop_reason
 
 
 class _Handler:
@@ -54,3 +55,26 @@ def stop_signals(program: str) -> Iterator[None]:
     finally:
         for signum, old in previous.items():
             signal.signal(signum, signal.SIG_DFL if old is None else old)  # None: set outside Python
+
+
+@contextmanager
+def program_stops(program: str) -> Iterator[None]:
+    """A program's whole work: the stop signals handled (:func:`stop_signals`), and a stop that reaches this far (in
+    Hydra's own work, before or after the run, or hidden by a library's clean-up error) ends the program with
+    128 + the signal's number, after removing the run dirs Hydra made for runs that recorded nothing."""
+    with stop_signals(program):
+        try:
+            yield
+        except KeyboardInterrupt as err:
+            _exit_stopped(program, err)
+        except Exception as err:
+            if (stop := requested_stop(err)) is None:
+                raise
+            _exit_stopped(program, stop)
+
+
+def _exit_stopped(program: str, err: KeyboardInterrupt) -> None:
+    reason, code = stop_reason(err)
+    discard_hydra_leftovers()
+    print(f"{program}: {reason}", file=sys.stderr)
+    sys.exit(code)

@@ -27,11 +27,10 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
-from sim2real.apps.guard import discard_hydra_leftovers
 from sim2real.apps.launch import CONFIG_ERROR_EXIT, STOPPED_EXIT, launch, run_fresh
 from sim2real.apps.logfile import RunLogHandler
-from sim2real.apps.signals import stop_signals
-from sim2real.core.stopping import requested_stop, stop_reason
+from sim2real.apps.signals import program_stops
+from sim2real.core.stopping import stop_reason
 from sim2real.experiment.config.schema import TrainConfig, register_configs
 from sim2real.experiment.factory import RunSetupError
 from sim2real.experiment.runformat.layout import RunDir
@@ -189,22 +188,8 @@ def main() -> None:
     # NUMBA_DISABLE_JIT=0 in the environment turns the compiler back on.
     os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
     register_configs()
-    with stop_signals("sim2real-train"):
-        try:
-            _main(sys.argv[1:])
-        except KeyboardInterrupt as err:  # a stop signal in Hydra's own work, before or after the run
-            _exit_stopped(err)
-        except Exception as err:  # ... that a library's clean-up turned into another error
-            if (stop := requested_stop(err)) is None:
-                raise
-            _exit_stopped(stop)
-
-
-def _exit_stopped(err: KeyboardInterrupt) -> None:
-    reason, code = stop_reason(err)
-    discard_hydra_leftovers()
-    print(f"sim2real-train: {reason}", file=sys.stderr)
-    sys.exit(code)
+    with program_stops("sim2real-train"):
+        _main(sys.argv[1:])
 
 
 if __name__ == "__main__":
