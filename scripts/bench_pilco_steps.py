@@ -8,6 +8,7 @@ Usage::
     .venv/bin/python scripts/bench_pilco_steps.py --workers 2 --popsize 32     # CMA-ES on two threads
     taskset -c 0 .venv/bin/python scripts/bench_pilco_steps.py --compile true --no-cmaes --max-segment 24
     taskset -c 0 .venv/bin/python scripts/bench_pilco_steps.py --compile true --cpp-wrapper false  # Python wrapper
+    taskset -c 0 .venv/bin/python scripts/bench_pilco_steps.py --floor     # and the matrix products' floor
     taskset -c 0,1 .venv/bin/python scripts/bench_pilco_steps.py --compile false --compare-parallel 2  # or processes
 
 Defaults are the sizes of a public PyTorch Deep PILCO at its defaults (BrunoKM/deep-pilco-torch): 4 continuous
@@ -25,7 +26,9 @@ are random (enough episodes that a minibatch has ``--batch`` rows).
 Every variant (eager, compiled) is measured in the same process, interleaved in blocks, after a warm-up. Per-step
 medians over the blocks, CPU (thread time) and wall, in milliseconds. The last stdout line is one JSON object:
 ``model_step_ms``, ``policy_step_ms`` (compiled; eager with ``--compile false``), ``eager_policy_step_ms``,
-``cmaes_generation_ms`` (CPU medians), ``cold_compile_s``, ``warm_compile_s`` and the sizes.
+``cmaes_generation_ms`` (CPU medians), ``cold_compile_s``, ``warm_compile_s`` and the sizes; with ``--floor``
+also ``model_matmul_floor_ms`` and ``policy_matmul_floor_ms``: the same steps' matrix products alone (forward and
+backward, into preallocated outputs), timed in the same blocks, the floor that torch's own products set.
 """
 
 from __future__ import annotations
@@ -137,6 +140,48 @@ def compare_parallel(args: argparse.Namespace, popsize: int, n_params: int) -> d
     return {name: round(statistics.median(ts), 3) for name, ts in times.items()}
 
 
+def matmul_floor(
+    *, rows: int, layers: list[tuple[int, int]], learns: list[bool], input_grads: bool, repeats: int = 1
+) -> Callable[[], None]:
+    """The matrix products alone of ``repeats`` forward and backward passes through linear layers of the given
+    (in, out) sizes on ``rows`` rows: ``x @ W`` per layer, then ``g @ W.T`` per layer (the first layer's only with
+    ``input_grads``) and ``x.T @ g`` per layer whose weights learn (``learns``), into preallocated outputs, with no
+    other op: the floor that torch's own matrix products set for a step of those sizes (the model step: the dynamics
+    net, its weights learning; the policy step: the policy, learning, and the frozen dynamics net at every horizon
+    step, gradients to the inputs throughout)."""
+    xs = [torch.randn(rows, n_in) for n_in, _ in layers]
+    ws = [torch.randn(n_in, n_out) / math.sqrt(n_in) for n_in, n_out in layers]
+    outs = [torch.empty(rows, n_out) for _, n_out in layers]
+    grads_in = [torch.empty(rows, n_in) for n_in, _ in layers]
+    grads_w = [torch.empty(n_in, n_out) for n_in, n_out in layers]
+    first = 0 if input_grads else 1
+
+    def run() -> None:
+        for _ in range(repeats):
+            for x, w, out in zip(xs, ws, outs, strict=True):
+                torch.mm(x, w, out=out)
+            for i in reversed(range(len(layers))):
+                if i >= first:
+                    torch.mm(outs[i], ws[i].t(), out=grads_in[i])
+                if learns[i]:
+                    torch.mm(xs[i].t(), outs[i], out=grads_w[i])
+
+    return run
+
+
+def floor_layers(agent: Any, args: argparse.Namespace) -> tuple[list[tuple[int, int]], list[tuple[int, int]]]:
+    """(in, out) sizes of the dynamics net's layers (hidden and delta head) and of the policy's: an MLP's linear
+    layers, or the radial bases' exponent (a linear layer of [h, h^2]) and their output layer."""
+    model = agent.model
+    dynamics = [(m.in_features, m.out_features) for m in [*model.hidden_layers, model.delta_head]]
+    if args.policy_features == "rbf":
+        n_in = agent.policy.centres.shape[1]
+        policy = [(2 * n_in, args.policy_bases), (args.policy_bases, agent.policy.net[0].out_features)]
+    else:
+        policy = [(m.in_features, m.out_features) for m in agent.policy.modules() if isinstance(m, torch.nn.Linear)]
+    return dynamics, policy
+
+
 def per_step(fn: Callable[[], Any], steps: int) -> tuple[float, float]:
     """(CPU ms, wall ms) per call of ``fn`` over ``steps`` calls."""
     cpu, wall = time.thread_time(), time.perf_counter()
@@ -241,6 +286,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         "--cpp-wrapper", choices=["true", "false"], default=None,
         help="inductor's C++ wrapper around the kernels (default: compiled.INDUCTOR_OPTIONS)",
     )  # fmt: skip
+    parser.add_argument(
+        "--floor", action="store_true",
+        help="also time the matrix products alone of a model step and a policy step at these sizes (their floor)",
+    )  # fmt: skip
     parser.add_argument("--cmaes", action=argparse.BooleanOptionalAction, default=True, help="time a CMA-ES generation")
     parser.add_argument("--compile-child", metavar="CACHE", help=argparse.SUPPRESS)  # the compile's own process
     args = parser.parse_args(argv)
@@ -312,6 +361,18 @@ def main(argv: list[str] | None = None) -> None:
         return run
 
     variants: dict[str, Callable[[], Any]] = {"model": model}
+    if args.floor:
+        dynamics, policy_layers = floor_layers(agent, args)
+        variants["model_floor"] = matmul_floor(
+            rows=args.batch, layers=dynamics, learns=[True] * len(dynamics), input_grads=False
+        )
+        variants["policy_floor"] = matmul_floor(
+            rows=args.particles,
+            layers=policy_layers + dynamics,
+            learns=[True] * len(policy_layers) + [False] * len(dynamics),
+            input_grads=True,
+            repeats=args.horizon,
+        )
     for mode, runner in runners.items():
         variants[f"policy_{mode}"] = policy(runner)
         if args.cmaes:
@@ -334,6 +395,8 @@ def main(argv: list[str] | None = None) -> None:
         "policy_step_ms": medians[f"policy_{best}"]["cpu_ms"],
         "eager_policy_step_ms": medians["policy_false"]["cpu_ms"] if "false" in modes else None,
         "cmaes_generation_ms": medians[f"cmaes_{best}"]["cpu_ms"] if args.cmaes else None,
+        "model_matmul_floor_ms": medians["model_floor"]["cpu_ms"] if args.floor else None,
+        "policy_matmul_floor_ms": medians["policy_floor"]["cpu_ms"] if args.floor else None,
         "cold_compile_s": compile_costs.get("cold_compile_s"),
         "warm_compile_s": compile_costs.get("warm_compile_wall_s"),
         "compiled": best == "true",
