@@ -32,6 +32,18 @@ def emulator() -> Iterator[RobotEmulator]:
     emu.stop()
 
 
+@pytest.fixture
+def sighup_reaches_children() -> Iterator[None]:
+    """A child starts with SIGHUP ignored when this process ignores it (a suite started under ``nohup``), and the
+    run then keeps ignoring it, by design: nohup's promise. A no-op handler here, which exec resets to the default
+    in the child, gives the run a terminal session's SIGHUP whatever started the suite."""
+    previous = signal.signal(signal.SIGHUP, lambda signum, frame: None)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGHUP, previous)
+
+
 def ros_args(port: int, train_episodes: int) -> list[str]:
     return [
         "algo=random", "case=1v2", "backend=ros", "backend.host=127.0.0.1", f"backend.port={port}",
@@ -92,7 +104,9 @@ def test_sigterm_mid_move_cancels_the_goal_within_a_second_keeps_the_episodes_an
     assert episodes.iloc[: len(kept)].equals(kept)
 
 
-def test_sighup_before_the_first_episode_cancels_the_goal_and_leaves_nothing(tmp_path, emulator):
+def test_sighup_before_the_first_episode_cancels_the_goal_and_leaves_nothing(
+    tmp_path, emulator, sighup_reaches_children
+):
     """A dropped SSH session during the first episode: the robot stops, nothing was recorded, no run dir (nor the
     dated folders made for it) is left."""
     run_dir = tmp_path / "outputs" / "day" / "run"
