@@ -14,10 +14,17 @@ Usage::
     .venv/bin/python scripts/pendulum_optimum.py                       # the hardest start and 200 random ones
     .venv/bin/python scripts/pendulum_optimum.py --starts 500 --seed 1
     .venv/bin/python scripts/pendulum_optimum.py --angles 121 --velocities 61   # a coarser grid (faster)
+    .venv/bin/python scripts/pendulum_optimum.py --run-seed 8                # the starts of a run's tests
+
+``--run-seed S`` adds the best return from each start of the test episodes of ``sim2real-train task=pendulum
+seed=S`` (``--train-episodes`` training episodes before them, default 20 as ``algo=pilco_control``): the runner
+seeds the env at its first reset and every later reset draws from the same generator, so those starts follow from
+the seed alone, in the order of the run's test rows in episodes.csv.
 
 The last stdout line is one JSON object: ``hardest_start_return`` (hanging straight down at rest, angle pi),
 ``start_returns`` (their mean, min and percentiles over ``--starts`` draws of the env's own start distribution),
-and the grid's sizes. Bad arguments exit 2 with the reason.
+and the grid's sizes; with ``--run-seed``, ``run_test_starts`` and ``run_test_best_returns`` (one per test episode).
+Bad arguments exit 2 with the reason.
 """
 
 from __future__ import annotations
@@ -108,6 +115,24 @@ def achieved_return(grid: Grid, angle: float, speed: float) -> float:
     return total
 
 
+def run_test_starts(*, seed: int, train_episodes: int, test_episodes: int) -> list[tuple[float, float]]:
+    """(angle rad, speed rad/s) at the start of each test episode of a ``task=pendulum`` run with ``seed``: the
+    env's resets after ``reset(seed=seed)``, the first ``train_episodes`` of them the training episodes'."""
+    import gymnasium as gym
+
+    env = gym.make("Pendulum-v1")
+    env.reset(seed=seed)
+    for _ in range(train_episodes):
+        env.reset()
+    starts = []
+    for _ in range(test_episodes):
+        angle, speed = (float(v) for v in env.unwrapped.state)  # type: ignore[attr-defined]
+        starts.append((angle, speed))
+        env.reset()
+    env.close()
+    return starts
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--angles", type=int, default=401, help="grid points in angle")
@@ -115,8 +140,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--torques", type=int, default=41, help="torque levels")
     parser.add_argument("--starts", type=int, default=200, help="random starts from the env's start distribution")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random starts")
+    parser.add_argument("--run-seed", type=int, default=None, help="also the starts of this run seed's tests")
+    parser.add_argument("--train-episodes", type=int, default=20, help="that run's training episodes")
+    parser.add_argument("--test-episodes", type=int, default=10, help="that run's test episodes (eval.episodes)")
     args = parser.parse_args(argv)
-    for name, least in (("angles", 8), ("velocities", 3), ("torques", 2), ("starts", 1)):
+    for name, least in (("angles", 8), ("velocities", 3), ("torques", 2), ("starts", 1), ("train_episodes", 1),
+                        ("test_episodes", 1)):  # fmt: skip
         if getattr(args, name) < least:
             parser.error(f"--{name} must be at least {least}, got {getattr(args, name)}")
     return args
@@ -130,6 +159,13 @@ def main(argv: list[str] | None = None) -> None:
     starts = np.column_stack([rng.uniform(-np.pi, np.pi, args.starts), rng.uniform(-1.0, 1.0, args.starts)])
     returns = np.array([achieved_return(grid, a, s) for a, s in starts])
     worst = int(returns.argmin())
+    report: dict[str, object] = {}
+    if args.run_seed is not None:
+        tests = run_test_starts(
+            seed=args.run_seed, train_episodes=args.train_episodes, test_episodes=args.test_episodes
+        )
+        report["run_test_starts"] = [[round(a, 3), round(s, 3)] for a, s in tests]
+        report["run_test_best_returns"] = [round(achieved_return(grid, a, s), 1) for a, s in tests]
     print(
         json.dumps(
             {
@@ -145,6 +181,7 @@ def main(argv: list[str] | None = None) -> None:
                 "starts": args.starts,
                 "seed": args.seed,
                 "grid": {"angles": args.angles, "velocities": args.velocities, "torques": args.torques},
+                **report,
             }
         )
     )

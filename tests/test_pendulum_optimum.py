@@ -7,6 +7,7 @@ import json
 
 import gymnasium as gym
 import numpy as np
+import pandas as pd
 import pytest
 from support.scripts import load_script
 
@@ -42,3 +43,18 @@ def test_bad_arguments_exit_2_naming_them(argv: list[str], message: str, capsys)
         script.main(argv)
     assert stop.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_the_starts_of_a_runs_tests_are_the_ones_the_run_met(train_cli, tmp_path) -> None:
+    """A run's test episodes start where the script says: each test's first reward is the cost of its start."""
+    script = load_script("pendulum_optimum")
+    run_dir = tmp_path / "run"
+    args = ["task=pendulum", "algo=random", "seed=5", "train.episodes=3", "eval.episodes=2", "output.progress=false"]
+    assert train_cli([*args, f"hydra.run.dir={run_dir}"]) == 0
+    steps = pd.read_csv(run_dir / "steps.csv")
+    firsts = steps[(steps["phase"] == "test") & (steps["t"] == 0)]
+    starts = script.run_test_starts(seed=5, train_episodes=3, test_episodes=2)
+    assert len(firsts) == len(starts) == 2
+    for (angle, speed), (_, row) in zip(starts, firsts.iterrows(), strict=True):
+        _, _, cost = script.dynamics(np.asarray(angle), np.asarray(speed), np.float32(row["action"]))
+        assert row["reward"] == pytest.approx(-float(cost), abs=1e-5)
