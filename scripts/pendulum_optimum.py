@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from typing import Any
 
 import numpy as np
 
@@ -73,13 +74,18 @@ class Grid:
             value = q.max(-1)
         self.greedy, self.value = greedy[::-1], value
 
+    def _fractional_index(self, angle: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(angle, speed) as fractional grid indices (the angle's in [0, angles), wrapping)."""
+        fa = (wrap(angle) + np.pi) / (2 * np.pi) * len(self.angles)
+        fs = (speed + MAX_SPEED) / (2 * MAX_SPEED) * (len(self.speeds) - 1)
+        return fa, fs
+
     def _corners(self, angle: np.ndarray, speed: np.ndarray):
         """The four grid neighbours of each (angle, speed) and their bilinear weights (the angle wraps)."""
         n_a, n_s = len(self.angles), len(self.speeds)
-        fa = (wrap(angle) + np.pi) / (2 * np.pi) * n_a
+        fa, fs = self._fractional_index(angle, speed)
         i0 = np.floor(fa).astype(int) % n_a
         wa = fa - np.floor(fa)
-        fs = (speed + MAX_SPEED) / (2 * MAX_SPEED) * (n_s - 1)
         j0 = np.clip(np.floor(fs).astype(int), 0, n_s - 2)
         ws = np.clip(fs - j0, 0.0, 1.0)
         i1 = (i0 + 1) % n_a
@@ -88,9 +94,9 @@ class Grid:
 
     def torque(self, t: int, angle: float, speed: float) -> float:
         """The greedy torque (N m) at step ``t`` from the nearest grid state."""
-        n_a, n_s = len(self.angles), len(self.speeds)
-        i = round((float(wrap(np.asarray(angle))) + np.pi) / (2 * np.pi) * n_a) % n_a
-        j = int(np.clip(round((speed + MAX_SPEED) / (2 * MAX_SPEED) * (n_s - 1)), 0, n_s - 1))
+        fa, fs = self._fractional_index(np.asarray(angle), np.asarray(speed))
+        i = round(float(fa)) % len(self.angles)
+        j = min(max(round(float(fs)), 0), len(self.speeds) - 1)
         return float(self.torques[self.greedy[t][i, j]])
 
     def grid_value(self, angle: float, speed: float) -> float:
@@ -98,20 +104,16 @@ class Grid:
         return float(sum(w * self.value[i, j] for (i, j), w in zip(corners, weights, strict=True)))
 
 
-def achieved_return(grid: Grid, angle: float, speed: float) -> float:
-    """The greedy grid policy's return over one episode of Gymnasium's Pendulum-v1 from (angle, speed)."""
-    import gymnasium as gym
-
-    env = gym.make("Pendulum-v1")
+def achieved_return(grid: Grid, angle: float, speed: float, *, env: Any) -> float:
+    """The greedy grid policy's return over one episode of ``env`` (Gymnasium's Pendulum-v1) from (angle, speed)."""
     env.reset(seed=0)
-    env.unwrapped.state = np.array([angle, speed])  # type: ignore[attr-defined]
+    env.unwrapped.state = np.array([angle, speed])
     total, t, done = 0.0, 0, False
     while not done:
         torque = grid.torque(t, angle, speed)
         _, reward, terminated, truncated, _ = env.step(np.array([torque], dtype=np.float32))
-        angle, speed = (float(v) for v in env.unwrapped.state)  # type: ignore[attr-defined]
+        angle, speed = (float(v) for v in env.unwrapped.state)
         total, t, done = total + float(reward), t + 1, terminated or truncated
-    env.close()
     return total
 
 
@@ -153,11 +155,14 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
+    import gymnasium as gym
+
     grid = Grid(angles=args.angles, speeds=args.velocities, torques=args.torques)
-    hardest = achieved_return(grid, math.pi, 0.0)
+    env = gym.make("Pendulum-v1")
+    hardest = achieved_return(grid, math.pi, 0.0, env=env)
     rng = np.random.default_rng(args.seed)
     starts = np.column_stack([rng.uniform(-np.pi, np.pi, args.starts), rng.uniform(-1.0, 1.0, args.starts)])
-    returns = np.array([achieved_return(grid, a, s) for a, s in starts])
+    returns = np.array([achieved_return(grid, a, s, env=env) for a, s in starts])
     worst = int(returns.argmin())
     report: dict[str, object] = {}
     if args.run_seed is not None:
@@ -165,7 +170,8 @@ def main(argv: list[str] | None = None) -> None:
             seed=args.run_seed, train_episodes=args.train_episodes, test_episodes=args.test_episodes
         )
         report["run_test_starts"] = [[round(a, 3), round(s, 3)] for a, s in tests]
-        report["run_test_best_returns"] = [round(achieved_return(grid, a, s), 1) for a, s in tests]
+        report["run_test_best_returns"] = [round(achieved_return(grid, a, s, env=env), 1) for a, s in tests]
+    env.close()
     print(
         json.dumps(
             {
