@@ -1,10 +1,13 @@
 """The policy's two feature kinds (tanh MLP, PILCO's radial basis functions): one forward for acting, gradient
 search and CMA-ES populations, and the first layer folded onto raw inputs without changing what it computes."""
 
+import math
+
 import pytest
 import torch
 
-from sim2real.agents.pilco.policy import Policy, fold_input, layers_forward, population_layers
+from sim2real.agents.pilco.params import PilcoParams
+from sim2real.agents.pilco.policy import Policy, PolicyHead, fold_input, layers_forward, population_layers
 
 
 def _policy(features: str, gain: float = 2.0) -> Policy:
@@ -48,3 +51,27 @@ def test_radial_basis_policy_has_pilcos_parameters_and_starts_the_same_whatever_
     basis = torch.exp(-0.5 * ((inputs[0] - policy.centres) ** 2).sum(-1))  # lengthscale 1 in scaled units
     expected = 10.0 * torch.tanh(policy.net[-1](basis.unsqueeze(0)))
     assert torch.allclose(policy(inputs[:1]), expected, atol=1e-5)
+
+
+def test_a_sine_squashed_box_action_stays_in_its_bounds_and_keeps_a_gradient_at_them():
+    low, high = torch.tensor([-10.0]), torch.tensor([10.0])
+    raw = torch.tensor([[0.0], [0.3], [math.pi / 2], [7.0]], requires_grad=True)
+    for squash, expected in (("sin", torch.sin), ("tanh", torch.tanh)):
+        head = PolicyHead(False, low, high, None, "mlp", squash)
+        action = head(raw)
+        assert torch.allclose(action, 10.0 * expected(raw.detach()))
+        assert torch.all(action.abs() <= 10.0)
+        (grad,) = torch.autograd.grad(action[3].sum(), raw)
+        if squash == "sin":  # past the bound the sine turns back: a policy pushed there can return
+            assert abs(grad[3].item()) > 5.0
+        else:  # tanh's plateau: almost nothing to follow back
+            assert abs(grad[3].item()) < 1e-4
+
+
+def test_the_policy_squash_is_a_checked_choice_the_policy_uses():
+    with pytest.raises(ValueError, match=r"algo\.policy_squash = 'cos' must be one of"):
+        PilcoParams(policy_squash="cos")
+    policy = Policy(
+        2, 1, hidden=[4], discrete=False, action_low=-torch.ones(1), action_high=torch.ones(1), squash="sin"
+    )
+    assert policy.head.squash == "sin"

@@ -6,7 +6,8 @@
 # there (chosen on seeds 0-2, the docs' Deep PILCO results). The rollouts add the mean network's own error on the
 # data as their noise (noise: residual) instead of the learned noise, which also covers the spread of the dropout
 # samples it was fitted beside and so counted that spread twice: a caught pole is then planned near what it earns.
-# The rest are algo=pilco's values.
+# The model learns the pole's angle by its change (algo.angle_change, on by default for the task's declared
+# angle), with no noise on the angle itself. The rest are algo=pilco's values.
 defaults:
   - pilco
   - _self_

@@ -33,6 +33,7 @@ def pendulum() -> TaskModel:
     Observation (cos theta, sin theta, theta_dot) with theta in radians (0 = upright) and theta_dot in rad/s; action
     u, the torque in [-2, 2] N m. The reward is of the state *before* the step (as the env computes it), with
     theta = atan2(sin, cos) in [-pi, pi]. Starts: theta ~ U[-pi, pi], theta_dot ~ U[-1, 1] (the env's reset).
+    Angles: theta, as observation dims (0, 1).
     """
 
     def reward(
@@ -47,7 +48,9 @@ def pendulum() -> TaskModel:
         theta_dot = torch.rand(n, generator=generator) * 2.0 - 1.0
         return torch.stack([torch.cos(theta), torch.sin(theta), theta_dot], dim=-1)
 
-    return TaskModel(reward=reward, episode_length=PENDULUM_STEPS, start=sample_start, name="Pendulum-v1")
+    return TaskModel(
+        reward=reward, episode_length=PENDULUM_STEPS, start=sample_start, angles=((0, 1),), name="Pendulum-v1"
+    )
 
 
 def cartpole() -> TaskModel:
@@ -94,6 +97,7 @@ def cartpole_swingup() -> TaskModel:
     Observation (x, x_dot, cos theta, sin theta, theta_dot): cart position (m) and velocity (m/s), the pole's angle
     from upright as its cosine and sine, its angular velocity (rad/s); action: the force (N) in [-10, 10]. No
     termination. Starts: (x, x_dot, theta, theta_dot) ~ N((0, 0, pi, 0), 0.1^2 I), hanging down (the env's reset).
+    Angles: theta, as observation dims (2, 3).
     """
     length = swingup.POLE_LENGTH
 
@@ -115,5 +119,6 @@ def cartpole_swingup() -> TaskModel:
         episode_length=swingup.EPISODE_STEPS,
         start=sample_start,
         state_scale=SWINGUP_SCALE,
+        angles=((2, 3),),
         name="CartPoleSwingUp",
     )

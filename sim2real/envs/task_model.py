@@ -65,6 +65,9 @@ class TaskModel:
             map's free cells). A learner leaves a predicted move that would end where the system cannot be in
             the state it started from (a move into a wall keeps the robot in its cell, as the arena's backends
             do). None: every state can occur.
+        angles: the angles the observation holds as their cosine and sine, one (cos index, sin index) pair of
+            observation indices each (continuous state dims). Deep PILCO then learns an angle's change (rad)
+            instead of its cosine's and sine's, and turns the planned state by it (``algo.angle_change``).
         name: a label for logs.
     """
 
@@ -76,6 +79,7 @@ class TaskModel:
     start: StartChoice | StartSampler = "observed"
     state_scale: tuple[tuple[float, ...], tuple[float, ...]] | None = None
     feasible: FeasibleFn | None = None
+    angles: tuple[tuple[int, int], ...] = ()
     name: str = "task"
 
     def __post_init__(self) -> None:
@@ -91,6 +95,11 @@ class TaskModel:
         bad = {d: c for d, c in self.categorical.items() if not (int(c) >= 2)}
         if bad:
             raise ValueError(f"TaskModel {self.name}: categorical dims need at least 2 classes, got {bad}")
+        indices = [i for pair in self.angles for i in pair]
+        if any(len(pair) != 2 for pair in self.angles) or len(set(indices)) != len(indices):
+            raise ValueError(f"TaskModel {self.name}: angles = {self.angles!r} must be distinct (cos, sin) index pairs")
+        if set(indices) & set(self.categorical):
+            raise ValueError(f"TaskModel {self.name}: angles = {self.angles!r} name categorical dims")
 
 
 def arena_task_model(env: Any) -> TaskModel:

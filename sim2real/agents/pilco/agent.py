@@ -17,7 +17,7 @@ import torch
 from sim2real.agents.base import Preparation, RecordedRun
 from sim2real.agents.pilco.compiled import RolloutRunner
 from sim2real.agents.pilco.data import RecordedSteps, seed_episodes
-from sim2real.agents.pilco.model import DropoutDynamics, TransitionBatch, fit_model, freeze_dynamics
+from sim2real.agents.pilco.model import DropoutDynamics, TransitionBatch, fit_model, freeze_dynamics, state_change
 from sim2real.agents.pilco.novelty import NoveltyPrior, novelty_prior
 from sim2real.agents.pilco.params import PilcoParams
 from sim2real.agents.pilco.policy import Policy, StateScaler
@@ -80,6 +80,8 @@ class PilcoAgent:
         if self.horizon > task.episode_length:
             raise ValueError(f"algo.horizon = {params.horizon} exceeds the task's episode length {task.episode_length}")
         self.start_kind = task.start_kind(params.start_distribution)
+        #: the angles whose change the model learns (continuous-dim positions): the task's, with algo.angle_change
+        self.angle_pairs = task.angle_pairs if params.angle_change else ()
         self.generator = torch.Generator().manual_seed(int(seed))
         self.rng = np.random.default_rng(seed)
         n_cont, classes = len(task.continuous_dims), task.classes
@@ -396,6 +398,7 @@ class PilcoAgent:
             action_high=None if self.task.discrete else policy.action_high,
             min_noise_std=self.params.min_noise_std,
             noise_std=self._residual_noise(),
+            angle_pairs=self.angle_pairs,
         )
         gain = self.params.policy_input_gain
         centre = torch.cat([scaler.centre, torch.zeros(n_class_inputs)])
@@ -484,6 +487,7 @@ class PilcoAgent:
                 input_gain=self.params.policy_input_gain,
                 features=str(self.params.policy_features),
                 bases=self.params.policy_bases,
+                squash=str(self.params.policy_squash),
             )
 
     def _novelty_prior(self, visited: np.ndarray | None = None) -> NoveltyPrior | None:
@@ -542,7 +546,8 @@ class PilcoAgent:
             self.scaler.set(cont.mean(0), cont.std(0, correction=0).clamp(min=1e-3))
         probs = one_hot_classes(classes, self.task.classes) if self.params.categorical_inputs else []
         inputs = model_inputs(self.scaler(cont), probs, self._action_encoding(actions))
-        return TransitionBatch(inputs, next_cont - cont, next_classes, self.scaler(next_cont))
+        deltas = state_change(cont, next_cont, self.angle_pairs)
+        return TransitionBatch(inputs, deltas, next_classes, self.scaler(next_cont))
 
     def _action_encoding(self, actions: np.ndarray) -> torch.Tensor:
         if self.task.discrete:

@@ -3,6 +3,11 @@
 Inputs: the scaled continuous state, optionally the categorical state as one-hot / probabilities, and the action
 (one-hot for discrete actions, scaled to [-1, 1] for boxes). Outputs: the normalised change of the continuous state
 (Gaussian, learned homoscedastic noise) and one logit vector per categorical state dimension of the *next* state.
+
+The change of an angle observed as its cosine and sine (an *angle pair* of continuous dims, (cos index, sin index))
+is the angle's own change, wrapped to [-pi, pi) radians, in the cosine's slot, and 0 in the sine's:
+:func:`state_change` makes those targets from data and :func:`apply_change` turns a state by a predicted change,
+so a predicted next state stays on the unit circle however far the pole swings in a step.
 """
 
 from __future__ import annotations
@@ -15,6 +20,53 @@ from typing import cast
 import torch
 from torch import nn
 from torch.nn import functional as F
+
+#: angle pairs: (cosine index, sine index) of each angle among the continuous state dims
+AnglePairs = tuple[tuple[int, int], ...]
+
+
+def state_change(state: torch.Tensor, next_state: torch.Tensor, angle_pairs: AnglePairs = ()) -> torch.Tensor:
+    """What the model learns to predict of a transition (..., Dc) -> (..., Dc), state units: next_state - state,
+    except for each angle pair the angle's change (rad, wrapped to [-pi, pi)) in the cosine's slot and 0 in the
+    sine's (module docstring)."""
+    change = next_state - state
+    if not angle_pairs:
+        return change
+    columns = list(change.unbind(-1))
+    for cos_i, sin_i in angle_pairs:
+        turn = torch.atan2(next_state[..., sin_i], next_state[..., cos_i]) - torch.atan2(
+            state[..., sin_i], state[..., cos_i]
+        )
+        columns[cos_i] = torch.remainder(turn + math.pi, 2.0 * math.pi) - math.pi
+        columns[sin_i] = torch.zeros_like(turn)
+    return torch.stack(columns, -1)
+
+
+def apply_change(state: torch.Tensor, change: torch.Tensor, angle_pairs: AnglePairs = ()) -> torch.Tensor:
+    """The next state (..., Dc) of ``state`` after a predicted :func:`state_change` (..., Dc): state + change,
+    except that each angle pair is set to the cosine and sine of its angle, atan2(sin, cos), turned by the change
+    in the cosine's slot (the sine's slot is not read)."""
+    moved = state + change
+    if not angle_pairs:
+        return moved
+    columns = list(moved.unbind(-1))
+    for cos_i, sin_i in angle_pairs:
+        angle = torch.atan2(state[..., sin_i], state[..., cos_i]) + change[..., cos_i]
+        columns[cos_i], columns[sin_i] = torch.cos(angle), torch.sin(angle)
+    return torch.stack(columns, -1)
+
+
+def without_angle_noise(noise_var: torch.Tensor, angle_pairs: AnglePairs) -> torch.Tensor:
+    """Aleatoric variances (Dc,) of the next state for the rollouts: 0 on each angle's cosine and sine, every other
+    dim as it is. An angle's change over a step is the integral of its angular velocity, whose noise the rollout
+    already adds (and moves the angle by at the next step); noise on the angle as well counted it twice, and
+    held a caught pole worse than it is held (measured on the swing-up: the results pages)."""
+    if not angle_pairs:
+        return noise_var
+    quiet = noise_var.clone()
+    for cos_i, sin_i in angle_pairs:
+        quiet[cos_i] = quiet[sin_i] = 0.0
+    return quiet
 
 
 def _mlp(sizes: list[int]) -> nn.ModuleList:
@@ -215,11 +267,13 @@ class FrozenDynamics:
         class_w: (h, C) first-layer weights of the class probabilities (``categorical_inputs``), else None.
         action_w: (h, A) first-layer weights of the raw box action, or (n, h) rows per discrete action (a table).
         hidden: the further transition layers, (weight (out, in), bias (out,)) each.
-        delta_w, delta_b: (Dc, h_last), (Dc,): next state = state + h @ delta_w.T + delta_b, state units.
+        delta_w, delta_b: (Dc, h_last), (Dc,): next state = state + h @ delta_w.T + delta_b, state units (an
+            angle turned by its change instead, :func:`apply_change`).
         observe: the observation net on the raw next state (first layer folded), then ``class_w_out``/``class_b``
             (C, h_obs), (C,); empty when the class heads read the transition features (``class_from_transition``).
-        noise_var: (Dc,) aleatoric variance, state units squared.
+        noise_var: (Dc,) aleatoric variance, state units squared (0 on an angle's cosine and sine).
         classes: classes per categorical dim.
+        angle_pairs: (cos, sin) indices of the angles whose change the model predicts (:func:`apply_change`).
     """
 
     state_w: torch.Tensor
@@ -235,6 +289,7 @@ class FrozenDynamics:
     noise_var: torch.Tensor
     classes: list[int] = field(default_factory=list)
     class_from_transition: bool = False
+    angle_pairs: AnglePairs = ()
     _derived: dict[str, torch.Tensor] = field(default_factory=dict, repr=False, compare=False)
 
     def noise_diag(self) -> torch.Tensor:
@@ -269,11 +324,13 @@ def freeze_dynamics(
     action_high: torch.Tensor | None = None,
     min_noise_std: float,
     noise_std: torch.Tensor | None = None,
+    angle_pairs: AnglePairs = (),
 ) -> FrozenDynamics:
     """Snapshot ``model`` for a state scaler ``(s - centre) / scale`` and the action encoding of the agent.
 
     Model inputs are [scaled state (Dc), class probabilities (``n_class_inputs``), action encoding]; a box action
-    a is encoded as 2 (a - low) / (high - low) - 1, a discrete one as one-hot.
+    a is encoded as 2 (a - low) / (high - low) - 1, a discrete one as one-hot. ``angle_pairs``: the angles whose
+    change the model was fitted to (:func:`state_change`).
     """
     with torch.no_grad():
         inv = 1.0 / scale
@@ -316,9 +373,10 @@ def freeze_dynamics(
             observe=observe,
             class_w_out=model.class_head.weight.detach().clone(),
             class_b=model.class_head.bias.detach().clone(),
-            noise_var=model.noise_var(min_noise_std, noise_std).detach().clone(),
+            noise_var=without_angle_noise(model.noise_var(min_noise_std, noise_std).detach().clone(), angle_pairs),
             classes=list(model.classes),
             class_from_transition=not model.observes_state,
+            angle_pairs=tuple(angle_pairs),
         )
 
 

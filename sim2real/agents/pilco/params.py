@@ -29,6 +29,13 @@ class PolicyFeatures(StrEnum):
     rbf = "rbf"
 
 
+class PolicySquash(StrEnum):
+    """How a box action is kept within its bounds: tanh, or sin (PILCO's; no flat plateau at the bounds)."""
+
+    tanh = "tanh"
+    sin = "sin"
+
+
 class ClassInput(StrEnum):
     """What the categorical heads read: the predicted next state, or the transition net's features."""
 
@@ -139,6 +146,10 @@ class PilcoParams:
     #: depends on the position only) or the transition net's (state, action) features (plain Deep PILCO)
     class_input: ClassInput = ClassInput.next_state
     class_hidden: list[int] = field(default_factory=lambda: [64, 64])  #: observation net widths (next_state)
+    #: an angle the task observes as its cosine and sine (``TaskModel.angles``): learn its change (rad) and turn
+    #: the planned state by it, so predictions stay on the unit circle; false: the cosine's and sine's changes as
+    #: two separate dims (no effect on a task without angles, e.g. the arena)
+    angle_change: bool = True
 
     #: a predicted move that ends where the task says the system cannot be (``TaskModel.feasible``; the arena:
     #: off its map's free cells) leaves the state where it was, as the arena's backends do
@@ -150,6 +161,9 @@ class PilcoParams:
     policy_features: PolicyFeatures = PolicyFeatures.mlp
     policy_hidden: list[int] = field(default_factory=lambda: [64, 64])  #: policy net hidden widths (tanh)
     policy_bases: int = 50  #: radial basis functions of ``policy_features: rbf``
+    #: a box action = centre + half range x squash(output): ``tanh``, or ``sin`` (PILCO's): periodic, so a policy
+    #: pushed to a bound keeps a gradient back (tanh's vanishes there, and such a policy can stay at the bound)
+    policy_squash: PolicySquash = PolicySquash.tanh
     policy_lr: float = 1e-2  #: the policy's Adam learning rate (optimizer = adam)
     policy_iterations: int = 60  #: Adam steps per episode (optimizer = adam)
     policy_reset: bool = True  #: re-initialise policy and its optimiser before every update (else warm start)
@@ -240,6 +254,7 @@ class PilcoParams:
         self.optimizer = as_choice("algo.optimizer", self.optimizer, Optimizer)
         self.covariance = as_choice("algo.covariance", self.covariance, Covariance)
         self.policy_features = as_choice("algo.policy_features", self.policy_features, PolicyFeatures)
+        self.policy_squash = as_choice("algo.policy_squash", self.policy_squash, PolicySquash)
         self.compare_starts = as_choice("algo.compare_starts", self.compare_starts, CompareStarts)
         if self.start_distribution is not None:
             self.start_distribution = as_choice("algo.start_distribution", self.start_distribution, StartDistribution)

@@ -41,8 +41,10 @@ class PolicyHead:
     """How the last layer's outputs become actions: probabilities (discrete) or a bounded box action.
 
     ``low`` / ``high``: (Da,) box bounds (unused for discrete actions); ``logit_bound``: logits = b tanh(raw / b).
-    A box action is centre + half_range tanh(raw), with centre = (low + high) / 2 and half_range = (high - low) / 2.
-    ``features``: what the layers before the outputs are (``mlp`` or ``rbf``, :func:`population_layers`).
+    A box action is centre + half_range squash(raw), with centre = (low + high) / 2, half_range = (high - low) / 2
+    and ``squash`` tanh or sin (PILCO's: periodic, so a policy pushed to a bound keeps a gradient there, where
+    tanh's vanishes). ``features``: what the layers before the outputs are (``mlp`` or ``rbf``,
+    :func:`population_layers`).
     """
 
     discrete: bool
@@ -50,6 +52,7 @@ class PolicyHead:
     high: torch.Tensor
     logit_bound: float | None
     features: str = "mlp"
+    squash: str = "tanh"
     centre: torch.Tensor = field(init=False, repr=False)
     half_range: torch.Tensor = field(init=False, repr=False)
 
@@ -62,7 +65,8 @@ class PolicyHead:
             if self.logit_bound is not None:
                 out = self.logit_bound * torch.tanh(out / self.logit_bound)
             return torch.softmax(out, dim=-1)
-        return torch.addcmul(self.centre, self.half_range, torch.tanh(out))
+        squashed = torch.sin(out) if self.squash == "sin" else torch.tanh(out)
+        return torch.addcmul(self.centre, self.half_range, squashed)
 
 
 #: one layer of a policy population, as the batched product wants it: weight (P, in, out), bias (P, 1, out)
@@ -135,7 +139,8 @@ def fold_input(
 class Policy(nn.Module):
     """pi(state): action probabilities (..., n_actions) for discrete actions, else a box action (..., dim).
 
-    ``action_low`` / ``action_high`` bound box actions through tanh; they are unused for discrete actions.
+    ``action_low`` / ``action_high`` bound box actions through ``squash`` (tanh or sin, :class:`PolicyHead`); they
+    are unused for discrete actions.
     Inputs are the scaled state (and class probabilities), multiplied by ``input_gain`` before the first layer.
     ``features``: ``mlp`` (tanh layers of widths ``hidden``) or ``rbf`` (``bases`` Gaussian radial basis functions,
     PILCO's policy: centres drawn uniformly over [-1, 1] of the scaled input, lengthscales 1 there, whatever the
@@ -158,6 +163,7 @@ class Policy(nn.Module):
         input_gain: float = 1.0,
         features: str = "mlp",
         bases: int = 50,
+        squash: str = "tanh",
     ):
         super().__init__()
         layers: list[nn.Module] = []
@@ -176,6 +182,7 @@ class Policy(nn.Module):
             last.bias.zero_()
         self.net = nn.Sequential(*layers, last)
         self.features = features
+        self.squash = squash
         self.discrete = discrete
         self.logit_bound = logit_bound
         self.input_gain = float(input_gain)
@@ -186,7 +193,9 @@ class Policy(nn.Module):
 
     @property
     def head(self) -> PolicyHead:
-        return PolicyHead(self.discrete, self.action_low, self.action_high, self.logit_bound, self.features)
+        return PolicyHead(
+            self.discrete, self.action_low, self.action_high, self.logit_bound, self.features, self.squash
+        )
 
     @property
     def n_parameters(self) -> int:

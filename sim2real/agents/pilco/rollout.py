@@ -23,7 +23,7 @@ import torch
 from torch.nn import functional as F
 
 from sim2real.agents.pilco.fused import diagonal_resample, moment_match_resample
-from sim2real.agents.pilco.model import DropoutDynamics, FrozenDynamics
+from sim2real.agents.pilco.model import DropoutDynamics, FrozenDynamics, apply_change
 from sim2real.agents.pilco.novelty import NoveltyPrior
 from sim2real.agents.pilco.policy import Layer, PolicyHead, fold_input, layers_forward, population_layers
 from sim2real.envs.task_model import FeasibleFn, RewardFn, TerminationFn
@@ -227,8 +227,9 @@ def _transition(
     """Next states (P, K, B, Dc) and class probabilities [(P, K, B, C_j)] of one sampled network per particle.
 
     ``action_term``: the first layer's action term (:func:`_branch`), or None with ``box_actions`` (1, K, 1, A),
-    raw. With ``feasible``, a next state that cannot occur is replaced by the state the move started from (the
-    observation net then reads that one). ``class_heads`` False: no class probabilities (an empty list)."""
+    raw. An angle of ``model.angle_pairs`` is turned by its predicted change. With ``feasible``, a next state
+    that cannot occur is replaced by the state the move started from (the observation net then reads that one).
+    ``class_heads`` False: no class probabilities (an empty list)."""
     n_hidden = len(model.hidden)
     one_row = state.shape[0] == 1 and (action_term is None or action_term.shape[1:3] == (state.shape[1], 1))
     if one_row and not torch.compiler.is_compiling():  # P = 1, one branch
@@ -242,7 +243,7 @@ def _transition(
         h = _masked_relu(first.unsqueeze(2) + action_term, masks[0])
         for (weight, bias), mask in zip(model.hidden, masks[1 : 1 + n_hidden], strict=True):
             h = _masked_relu(F.linear(h, weight, bias), mask)
-        next_state = state.unsqueeze(2) + F.linear(h, model.delta_w, model.delta_b)
+        next_state = apply_change(state.unsqueeze(2), F.linear(h, model.delta_w, model.delta_b), model.angle_pairs)
     if feasible is not None:
         keep = feasible(next_state).clamp(0.0, 1.0).unsqueeze(-1)
         next_state = state.unsqueeze(2) + keep * (next_state - state.unsqueeze(2))
@@ -285,7 +286,7 @@ def _transition_rows(
     h = F.relu(pre) * masks[0].view(k, -1)
     for i, ((_, bias), mask) in enumerate(zip(model.hidden, masks[1:], strict=True)):
         h = F.relu(torch.addmm(bias, h, t[f"hidden{i}"])) * mask.view(k, -1)
-    next_rows = rows + torch.addmm(model.delta_b, h, t["delta"])
+    next_rows = apply_change(rows, torch.addmm(model.delta_b, h, t["delta"]), model.angle_pairs)
     return next_rows.view(1, k, 1, -1), h.view(1, k, 1, -1)
 
 

@@ -55,6 +55,9 @@ class PilcoSpec:
         self.state_dims = sorted(dims)
         if not self.continuous_dims:
             raise ValueError("Deep PILCO needs at least one continuous state dimension")
+        outside = [i for pair in self.model.angles for i in pair if i not in self.continuous_dims]
+        if outside:
+            raise ValueError(f"the task's angles {self.model.angles} name dims {outside} outside the learned state")
         if self.class_prior is None:
             self.class_prior = [np.full(c, 1.0 / c) for c in self.classes]
         if self.optimistic_prior is None:
@@ -71,6 +74,12 @@ class PilcoSpec:
     @property
     def categorical_dims(self) -> list[int]:
         return [d for d in self.state_dims or [] if d in self.categorical]
+
+    @property
+    def angle_pairs(self) -> tuple[tuple[int, int], ...]:
+        """The task's angles as (cos, sin) positions among the continuous dims (the model's and rollouts' index)."""
+        position = {d: i for i, d in enumerate(self.continuous_dims)}
+        return tuple((position[c], position[s]) for c, s in self.model.angles)
 
     @property
     def classes(self) -> list[int]:
