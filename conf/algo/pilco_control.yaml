@@ -22,5 +22,5 @@ start_visited: 0.5            # half the start particles from visited states: th
 compare_particles: 120        # the policies searched and kept compared on 120 starts from the start distribution
                               # alone (4x the search's, none visited): the comparison picks what runs next
 novelty_lengthscale: 0.0      # a dense reward on continuous states needs no novelty prior
-angle_change: false           # the cosine's and sine's own changes: Pendulum's results were measured so (the
-                              # angle's change is the swing-up's, algo=pilco_swingup)
+angle_change: false           # the cosine's and sine's own changes: the angle's change (algo=pilco_swingup's)
+                              # tied on seeds 0-2 and left three held-out starts hanging (the docs' results)
