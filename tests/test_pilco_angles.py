@@ -122,7 +122,13 @@ def test_angles_must_be_distinct_continuous_pairs_of_the_learned_state():
     with pytest.raises(ValueError, match="name categorical dims"):
         dataclasses.replace(pendulum(), categorical={1: 3})
     env = gym.make("Pendulum-v1")
-    with pytest.raises(ValueError, match=r"angles \(\(0, 1\),\) name dims \[1\] outside the learned state"):
-        task_for_env(env, pendulum(), state_dims=[0, 2])
+    without_sine = task_for_env(env, pendulum(), state_dims=[0, 2])  # fine while nothing uses the angle
+    with pytest.raises(ValueError, match=r"angles \(\(0, 1\),\) name dims \[1\] outside the learned state \[0, 2\]"):
+        _ = without_sine.angle_pairs
+    params = PilcoParams(**{**FAST, "observation_dims": [0, 2]})
+    with pytest.raises(ValueError, match=r"algo\.observation_dims\): keep both dims of an angle"):
+        make_agent(params, env, seed=0, task=pendulum())
+    kept = make_agent(dataclasses.replace(params, angle_change=False), env, seed=0, task=pendulum())
+    assert kept.angle_pairs == ()
     assert task_for_env(env, pendulum()).angle_pairs == ((0, 1),)
     assert task_for_env(env, dataclasses.replace(pendulum(), state_dims=(1, 0, 2))).angle_pairs == ((0, 1),)

@@ -55,9 +55,6 @@ class PilcoSpec:
         self.state_dims = sorted(dims)
         if not self.continuous_dims:
             raise ValueError("Deep PILCO needs at least one continuous state dimension")
-        outside = [i for pair in self.model.angles for i in pair if i not in self.continuous_dims]
-        if outside:
-            raise ValueError(f"the task's angles {self.model.angles} name dims {outside} outside the learned state")
         if self.class_prior is None:
             self.class_prior = [np.full(c, 1.0 / c) for c in self.classes]
         if self.optimistic_prior is None:
@@ -77,8 +74,18 @@ class PilcoSpec:
 
     @property
     def angle_pairs(self) -> tuple[tuple[int, int], ...]:
-        """The task's angles as (cos, sin) positions among the continuous dims (the model's and rollouts' index)."""
+        """The task's angles as (cos, sin) positions among the continuous dims (the model's and rollouts' index).
+
+        Raises:
+            ValueError: an angle's cosine or sine is not a learned continuous dim (``algo.observation_dims``).
+        """
         position = {d: i for i, d in enumerate(self.continuous_dims)}
+        outside = [i for pair in self.model.angles for i in pair if i not in position]
+        if outside:
+            raise ValueError(
+                f"the task's angles {self.model.angles} name dims {outside} outside the learned state "
+                f"{self.state_dims} (algo.observation_dims): keep both dims of an angle, or set algo.angle_change=false"
+            )
         return tuple((position[c], position[s]) for c, s in self.model.angles)
 
     @property
