@@ -12,7 +12,7 @@ import pytest
 import torch
 
 from sim2real.agents.pilco.agent import make_agent
-from sim2real.agents.pilco.model import apply_change, state_change, without_angle_noise
+from sim2real.agents.pilco.model import angle_noise, apply_change, state_change
 from sim2real.agents.pilco.params import PilcoParams
 from sim2real.agents.pilco.rollout import _transition, draw_common_noise
 from sim2real.agents.pilco.spec import task_for_env
@@ -57,11 +57,14 @@ def test_without_angles_the_change_is_the_plain_difference_bit_for_bit():
     assert torch.equal(apply_change(state, next_state - state), state + (next_state - state))
 
 
-def test_an_angle_gets_no_noise_of_its_own_in_the_rollouts():
+def test_an_angles_noise_is_placed_nowhere_or_on_its_cosine_alone():
     noise = torch.tensor([0.5, 0.08, 1e-8])
-    assert torch.equal(without_angle_noise(noise, PAIR), torch.tensor([0.5, 0.0, 0.0]))
-    assert without_angle_noise(noise, ()) is noise
+    assert torch.equal(angle_noise(noise, PAIR, "none"), torch.tensor([0.5, 0.0, 0.0]))
+    assert torch.equal(angle_noise(noise, PAIR, "cosine"), torch.tensor([0.5, 0.08, 0.0]))
+    assert angle_noise(noise, (), "none") is noise
     assert noise[1] == 0.08  # the model's own variances are not changed
+    with pytest.raises(ValueError, match=r"algo\.angle_noise = 'circle' must be one of"):
+        PilcoParams(angle_noise="circle")
 
 
 def _swingup_agent(**overrides):
@@ -89,8 +92,12 @@ def test_the_swingup_model_learns_the_poles_turn_and_plans_on_the_circle():
     assert torch.equal(data.deltas[:, 3], torch.zeros(40))
     problem = agent.rollout_problem()
     assert problem.model.angle_pairs == ((2, 3),)
-    assert problem.model.noise_var[2] == problem.model.noise_var[3] == 0.0
+    assert problem.model.noise_var[2] == problem.model.noise_var[3] == 0.0  # angle_noise: none
     assert torch.all(problem.model.noise_var[[0, 1, 4]] > 0)
+    agent.params = dataclasses.replace(agent.params, angle_noise="cosine")
+    on_cosine = agent.rollout_problem().model.noise_var
+    assert on_cosine[2] > 0 and on_cosine[3] == 0.0
+    agent.params = dataclasses.replace(agent.params, angle_noise="none")
     noise = draw_common_noise(
         torch.randn(8, 5), torch.zeros(8, 0, dtype=torch.long), model=agent.model, horizon=1, n_actions=None,
         generator=torch.Generator().manual_seed(1),

@@ -7,7 +7,11 @@
 # data as their noise (noise: residual) instead of the learned noise, which also covers the spread of the dropout
 # samples it was fitted beside and so counted that spread twice: a caught pole is then planned near what it earns.
 # The model learns the pole's angle by its change (algo.angle_change, on by default for the task's declared
-# angle), with no noise on the angle itself. The rest are algo=pilco's values.
+# angle), with the angle's noise on its cosine alone (angle_noise: cosine; along the circle it lost every catch),
+# and the policy's force squashed by a sine (policy_squash: sin, PILCO's): a tanh pushed to the force's bound gave
+# the search almost no gradient back and left the pole hanging for up to eight episodes. Both chosen on seeds 0-9
+# (7 of 10 caught the pole within 15 episodes, against 3 of 10 with neither); held out, seeds 10-14: 4 of 5.
+# The rest are algo=pilco's values.
 defaults:
   - pilco
   - _self_
@@ -23,4 +27,6 @@ policy_input_gain: 1.0        # the task's state_scale already maps the state to
 logit_bound: null
 particles: 100
 noise: residual               # the mean network's error on the data, not the learned noise (above)
+angle_noise: cosine
+policy_squash: sin
 novelty_lengthscale: 0.0

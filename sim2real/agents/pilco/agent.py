@@ -399,6 +399,7 @@ class PilcoAgent:
             min_noise_std=self.params.min_noise_std,
             noise_std=self._residual_noise(),
             angle_pairs=self.angle_pairs,
+            angle_noise_placement=str(self.params.angle_noise),
         )
         gain = self.params.policy_input_gain
         centre = torch.cat([scaler.centre, torch.zeros(n_class_inputs)])

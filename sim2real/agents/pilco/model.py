@@ -56,17 +56,24 @@ def apply_change(state: torch.Tensor, change: torch.Tensor, angle_pairs: AnglePa
     return torch.stack(columns, -1)
 
 
-def without_angle_noise(noise_var: torch.Tensor, angle_pairs: AnglePairs) -> torch.Tensor:
-    """Aleatoric variances (Dc,) of the next state for the rollouts: 0 on each angle's cosine and sine, every other
-    dim as it is. An angle's change over a step is the integral of its angular velocity, whose noise the rollout
-    already adds (and moves the angle by at the next step); noise on the angle as well counted it twice, and
-    held a caught pole worse than it is held (measured on the swing-up: the results pages)."""
+def angle_noise(noise_var: torch.Tensor, angle_pairs: AnglePairs, placement: str = "none") -> torch.Tensor:
+    """Aleatoric variances (Dc,) of the next state for the rollouts, from the model's (Dc,), where an angle's sits
+    in its cosine's slot (the variance of its change, rad^2) and its sine's slot holds nothing.
+
+    ``placement`` ``none``: 0 on the angle's cosine and sine; its change is the integral of the angular velocity,
+    whose noise the rollout adds and integrates at the next step. ``cosine``: the angle's variance stays on its
+    cosine alone (0 on the sine): radial at upright and hanging down, where the next step's atan2 does not see
+    it, a turn of the angle only mid-swing. Every other dim as it is. Noise along the circle, the angle's own,
+    lost every catch of the swing-up (the results pages).
+    """
     if not angle_pairs:
         return noise_var
-    quiet = noise_var.clone()
+    placed = noise_var.clone()
     for cos_i, sin_i in angle_pairs:
-        quiet[cos_i] = quiet[sin_i] = 0.0
-    return quiet
+        placed[sin_i] = 0.0
+        if placement == "none":
+            placed[cos_i] = 0.0
+    return placed
 
 
 def _mlp(sizes: list[int]) -> nn.ModuleList:
@@ -271,7 +278,7 @@ class FrozenDynamics:
             angle turned by its change instead, :func:`apply_change`).
         observe: the observation net on the raw next state (first layer folded), then ``class_w_out``/``class_b``
             (C, h_obs), (C,); empty when the class heads read the transition features (``class_from_transition``).
-        noise_var: (Dc,) aleatoric variance, state units squared (0 on an angle's cosine and sine).
+        noise_var: (Dc,) aleatoric variance, state units squared (an angle's as :func:`angle_noise` places it).
         classes: classes per categorical dim.
         angle_pairs: (cos, sin) indices of the angles whose change the model predicts (:func:`apply_change`).
     """
@@ -325,12 +332,14 @@ def freeze_dynamics(
     min_noise_std: float,
     noise_std: torch.Tensor | None = None,
     angle_pairs: AnglePairs = (),
+    angle_noise_placement: str = "none",
 ) -> FrozenDynamics:
     """Snapshot ``model`` for a state scaler ``(s - centre) / scale`` and the action encoding of the agent.
 
     Model inputs are [scaled state (Dc), class probabilities (``n_class_inputs``), action encoding]; a box action
     a is encoded as 2 (a - low) / (high - low) - 1, a discrete one as one-hot. ``angle_pairs``: the angles whose
-    change the model was fitted to (:func:`state_change`).
+    change the model was fitted to (:func:`state_change`), their noise placed by ``angle_noise_placement``
+    (:func:`angle_noise`).
     """
     with torch.no_grad():
         inv = 1.0 / scale
@@ -373,7 +382,9 @@ def freeze_dynamics(
             observe=observe,
             class_w_out=model.class_head.weight.detach().clone(),
             class_b=model.class_head.bias.detach().clone(),
-            noise_var=without_angle_noise(model.noise_var(min_noise_std, noise_std).detach().clone(), angle_pairs),
+            noise_var=angle_noise(
+                model.noise_var(min_noise_std, noise_std).detach().clone(), angle_pairs, angle_noise_placement
+            ),
             classes=list(model.classes),
             class_from_transition=not model.observes_state,
             angle_pairs=tuple(angle_pairs),

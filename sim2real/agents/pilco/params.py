@@ -36,6 +36,13 @@ class PolicySquash(StrEnum):
     sin = "sin"
 
 
+class AngleNoise(StrEnum):
+    """Where the rollouts put an angle's noise: nowhere, or on its cosine alone."""
+
+    none = "none"
+    cosine = "cosine"
+
+
 class ClassInput(StrEnum):
     """What the categorical heads read: the predicted next state, or the transition net's features."""
 
@@ -150,6 +157,9 @@ class PilcoParams:
     #: the planned state by it, so predictions stay on the unit circle; false: the cosine's and sine's changes as
     #: two separate dims (no effect on a task without angles, e.g. the arena)
     angle_change: bool = True
+    #: with ``angle_change``, the angle's own noise in the rollouts: ``none`` (its angular velocity's noise moves it)
+    #: or ``cosine`` (its variance on the cosine alone: radial at upright and hanging down, a turn mid-swing)
+    angle_noise: AngleNoise = AngleNoise.none
 
     #: a predicted move that ends where the task says the system cannot be (``TaskModel.feasible``; the arena:
     #: off its map's free cells) leaves the state where it was, as the arena's backends do
@@ -255,6 +265,7 @@ class PilcoParams:
         self.covariance = as_choice("algo.covariance", self.covariance, Covariance)
         self.policy_features = as_choice("algo.policy_features", self.policy_features, PolicyFeatures)
         self.policy_squash = as_choice("algo.policy_squash", self.policy_squash, PolicySquash)
+        self.angle_noise = as_choice("algo.angle_noise", self.angle_noise, AngleNoise)
         self.compare_starts = as_choice("algo.compare_starts", self.compare_starts, CompareStarts)
         if self.start_distribution is not None:
             self.start_distribution = as_choice("algo.start_distribution", self.start_distribution, StartDistribution)
