@@ -38,6 +38,8 @@ StartSampler = Callable[[int, torch.Generator], torch.Tensor]
 #: feasible(state) -> probability in [0, 1] that a continuous state (..., Dc) can occur at all (..., ), e.g. 0
 #: outside a field or inside a known obstacle; need not be differentiable
 FeasibleFn = Callable[[torch.Tensor], torch.Tensor]
+#: angles observed as their cosine and sine: one (cosine index, sine index) pair of state dims each
+AnglePairs = tuple[tuple[int, int], ...]
 #: where planned rollouts start: the reset observations seen so far, a Gaussian fitted to them, or a sampler
 StartChoice = Literal["observed", "gaussian"]
 
@@ -79,7 +81,7 @@ class TaskModel:
     start: StartChoice | StartSampler = "observed"
     state_scale: tuple[tuple[float, ...], tuple[float, ...]] | None = None
     feasible: FeasibleFn | None = None
-    angles: tuple[tuple[int, int], ...] = ()
+    angles: AnglePairs = ()
     name: str = "task"
 
     def __post_init__(self) -> None:

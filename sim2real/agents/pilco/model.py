@@ -21,8 +21,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-#: angle pairs: (cosine index, sine index) of each angle among the continuous state dims
-AnglePairs = tuple[tuple[int, int], ...]
+from sim2real.envs.task_model import AnglePairs
 
 
 def state_change(state: torch.Tensor, next_state: torch.Tensor, angle_pairs: AnglePairs = ()) -> torch.Tensor:

@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 
 from sim2real.envs.arena_env import ArenaEnv
-from sim2real.envs.task_model import StartSampler, TaskModel, arena_task_model
+from sim2real.envs.task_model import AnglePairs, StartSampler, TaskModel, arena_task_model
 
 
 @dataclass
@@ -73,7 +73,7 @@ class PilcoSpec:
         return [d for d in self.state_dims or [] if d in self.categorical]
 
     @property
-    def angle_pairs(self) -> tuple[tuple[int, int], ...]:
+    def angle_pairs(self) -> AnglePairs:
         """The task's angles as (cos, sin) positions among the continuous dims (the model's and rollouts' index).
 
         Raises:
