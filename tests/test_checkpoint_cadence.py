@@ -3,11 +3,9 @@ back to) the last checkpoint, and resume gives the rows of a run that never stop
 
 from __future__ import annotations
 
-import signal
-
 import pandas as pd
 import pytest
-from support.cli import start_train, wait_for_rows
+from support.cli import kill_mid_episode, start_train
 
 import sim2real.experiment.runner.run as run_module
 from sim2real.apps.emulator.faults import EmulatorFaults
@@ -58,9 +56,7 @@ def test_a_stop_cuts_back_to_the_last_sparse_checkpoint_and_resume_gives_the_sam
 def test_a_sigkill_after_the_last_sparse_checkpoint_resumes_to_the_same_rows(train_cli, tmp_path):
     run_dir = tmp_path / "run"
     process = start_train(ARGS, run_dir, tmp_path)
-    wait_for_rows(run_dir / "steps.csv", 1 + 4 * 10 + 3, process)  # 4 episodes and 3 steps into the fifth
-    process.send_signal(signal.SIGKILL)
-    process.communicate(timeout=30)
+    kill_mid_episode(run_dir / "steps.csv", process, lines=1 + 4 * 10 + 3)  # at least 4 episodes and 3 steps
     position = load_checkpoint(run_dir)["position"]
     finished = len(pd.read_csv(run_dir / "episodes.csv"))
     assert (position.phase, position.episode) == ("train", 1)  # only the first episode was checkpointed ...

@@ -1,11 +1,10 @@
 """sim2real-train algo=pilco end to end: three-episode smoke runs, kill-and-resume, warm start from another run."""
 
-import signal
 import subprocess
 
 import pandas as pd
 import pytest
-from support.cli import start_train, wait_for_rows
+from support.cli import kill_mid_episode, start_train
 
 #: small networks and few iterations: the smoke runs check wiring, not learning
 FAST = [
@@ -44,9 +43,7 @@ def test_killed_run_resumes_to_the_uninterrupted_rows(train_cli, tmp_path, extra
     reference_dir, run_dir = tmp_path / "reference", tmp_path / "run"
     reference = _start(reference_dir, tmp_path, extra)
     process = _start(run_dir, tmp_path, extra)
-    wait_for_rows(run_dir / "steps.csv", 1 + 3 * 10 + 2, process)  # 3 episodes (one learned) and 2 steps
-    process.send_signal(signal.SIGKILL)
-    process.communicate(timeout=30)
+    kill_mid_episode(run_dir / "steps.csv", process, lines=1 + 3 * 10 + 2)  # 3 episodes (one learned) and 2 steps
     assert len(pd.read_csv(run_dir / "episodes.csv")) < 8, "the run ended before it was killed"
     assert train_cli([f"resume={run_dir}"]) == 0
     _, err = reference.communicate(timeout=180)

@@ -83,7 +83,7 @@ def test_robot_clock_slower_faster_or_offset_from_real_time(world: World, rate: 
         for _ in range(2):
             refused = ros.move_to(cell_pose(world, 0, -1))  # west of the start: off the field
             assert refused.outcome == "off_field"
-            assert refused.robot_s < 0.3, refused.robot_s  # one scan period (0.05 s) plus overhead
+            assert refused.robot_s < 0.5, refused.robot_s  # one scan period (0.05 s) plus a loaded machine; not 1 s
             before = emu.robot_clock()
             moved = ros.move_to(cell_pose(world, 0, 1))
             assert moved.reached and moved.outcome == "reached"

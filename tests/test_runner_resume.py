@@ -1,10 +1,9 @@
 """Checkpoint and resume: a run killed at any moment continues to the same rows as one that never stopped."""
 
-import signal
 import subprocess
 
 import pandas as pd
-from support.cli import start_train, wait_for_rows
+from support.cli import kill_mid_episode, start_train
 
 TIMED = ["compute_s", "wall_s"]  # measured clocks: the only columns that differ between two runs
 ARGS = ["algo=dqn", "algo.hidden_sizes=[32,32]", "backend=twin", "seed=7", "train.episodes=12", "eval.episodes=3"]
@@ -23,11 +22,9 @@ def test_sigkill_mid_episode_then_resume_gives_the_uninterrupted_rows(train_cli,
     reference_dir, run_dir = tmp_path / "reference", tmp_path / "run"
     reference = start(reference_dir, tmp_path)  # the same seed, never interrupted, running alongside
     process = start(run_dir, tmp_path)
-    wait_for_rows(run_dir / "steps.csv", 1 + 4 * 10 + 3, process)  # 4 episodes and 3 steps into the fifth
-    process.send_signal(signal.SIGKILL)
-    process.communicate(timeout=30)
+    rows = kill_mid_episode(run_dir / "steps.csv", process, lines=1 + 4 * 10 + 3)  # at least 4 episodes and 3 steps
     assert len(pd.read_csv(run_dir / "episodes.csv")) < 15, "the run ended before it was killed"
-    assert len(pd.read_csv(run_dir / "steps.csv")) % 10 != 0  # killed mid-episode: a partial episode on disk
+    assert len(pd.read_csv(run_dir / "steps.csv")) == rows and rows % 10 != 0  # a partial episode on disk
     finished = len(pd.read_csv(run_dir / "episodes.csv"))
     assert train_cli([f"resume={run_dir}"]) == 0  # in this process: quicker, same code path
     _, err = reference.communicate(timeout=120)

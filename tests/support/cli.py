@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -35,3 +36,21 @@ def wait_for_rows(path: Path, lines: int, process: subprocess.Popen, timeout: fl
         assert process.poll() is None, process.communicate()
         time.sleep(0.01)
     pytest.fail(f"{path} did not reach {lines} lines in {timeout} s")
+
+
+def kill_mid_episode(path: Path, process: subprocess.Popen, *, lines: int, episode_steps: int = 10) -> int:
+    """SIGKILL ``process`` once ``path`` (a steps CSV) has at least ``lines`` lines and ends inside an episode.
+
+    The process is frozen (SIGSTOP) before its file is counted, so the count is what the kill leaves on disk; a count
+    that falls on an episode's end lets it run on to the next row. Returns the rows on disk (header excluded).
+    """
+    wait_for_rows(path, lines, process)
+    while True:
+        process.send_signal(signal.SIGSTOP)
+        rows = path.read_text().count("\n") - 1
+        if rows % episode_steps != 0:
+            process.send_signal(signal.SIGKILL)
+            process.communicate(timeout=30)
+            return rows
+        process.send_signal(signal.SIGCONT)
+        wait_for_rows(path, rows + 2, process)
