@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pandas as pd
 import pytest
-from support.cli import kill_mid_episode, start_train
+from support.cli import killed_train
 
 import sim2real.experiment.runner.run as run_module
 from sim2real.apps.emulator.faults import EmulatorFaults
@@ -55,12 +55,11 @@ def test_a_stop_cuts_back_to_the_last_sparse_checkpoint_and_resume_gives_the_sam
 
 def test_a_sigkill_after_the_last_sparse_checkpoint_resumes_to_the_same_rows(train_cli, tmp_path):
     run_dir = tmp_path / "run"
-    process = start_train(ARGS, run_dir, tmp_path)
-    kill_mid_episode(run_dir / "steps.csv", process, lines=1 + 4 * 10 + 3)  # at least 4 episodes and 3 steps
+    killed_train(ARGS, run_dir, tmp_path, after_step_rows=4 * 10 + 3)  # 3 steps into the fifth episode
     position = load_checkpoint(run_dir)["position"]
     finished = len(pd.read_csv(run_dir / "episodes.csv"))
     assert (position.phase, position.episode) == ("train", 1)  # only the first episode was checkpointed ...
-    assert 4 <= finished < 16  # ... and the kill left finished rows after it (and a partial episode)
+    assert finished == 4  # ... and the kill left finished rows after it (and a partial episode)
     assert train_cli([f"resume={run_dir}"]) == 0  # in this process: quicker, same code path
     assert list(pd.read_csv(run_dir / "setup.csv")["resumed_at"]) == [0, 1]  # resumed from the checkpoint
     assert train_cli([*ARGS, f"hydra.run.dir={tmp_path / 'reference'}"]) == 0

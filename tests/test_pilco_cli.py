@@ -4,7 +4,7 @@ import subprocess
 
 import pandas as pd
 import pytest
-from support.cli import kill_mid_episode, start_train
+from support.cli import killed_train, start_train
 
 #: small networks and few iterations: the smoke runs check wiring, not learning
 FAST = [
@@ -33,18 +33,20 @@ def test_three_episode_smoke_run(train_cli, tmp_path, case):
 CMAES = ["algo.optimizer=cmaes", "algo.cmaes_generations=4", "algo.cmaes_popsize=6"]
 
 
+def _args(extra: list[str]) -> list[str]:
+    return ["algo=pilco", "case=1v1", "backend=twin", "seed=3", "train.episodes=6", "eval.episodes=2", *FAST, *extra]
+
+
 def _start(run_dir, cwd, extra: list[str]) -> subprocess.Popen:
-    args = ["algo=pilco", "case=1v1", "backend=twin", "seed=3", "train.episodes=6", "eval.episodes=2", *FAST, *extra]
-    return start_train(args, run_dir, cwd)
+    return start_train(_args(extra), run_dir, cwd)
 
 
 @pytest.mark.parametrize("extra", [[], CMAES], ids=["adam", "cmaes"])
 def test_killed_run_resumes_to_the_uninterrupted_rows(train_cli, tmp_path, extra):
     reference_dir, run_dir = tmp_path / "reference", tmp_path / "run"
     reference = _start(reference_dir, tmp_path, extra)
-    process = _start(run_dir, tmp_path, extra)
-    kill_mid_episode(run_dir / "steps.csv", process, lines=1 + 3 * 10 + 2)  # 3 episodes (one learned) and 2 steps
-    assert len(pd.read_csv(run_dir / "episodes.csv")) < 8, "the run ended before it was killed"
+    assert killed_train(_args(extra), run_dir, tmp_path, after_step_rows=3 * 10 + 2) == 32  # 3 episodes, 2 steps
+    assert len(pd.read_csv(run_dir / "episodes.csv")) == 3  # one of them learned
     assert train_cli([f"resume={run_dir}"]) == 0
     _, err = reference.communicate(timeout=180)
     assert reference.returncode == 0, err

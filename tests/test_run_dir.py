@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 import torch
 import yaml
-from support.cli import start_train, subprocess_env, wait_for_rows
+from support.cli import start_train_signalled, subprocess_env, wait_until_stopped
 
 from sim2real.experiment.runformat.layout import LOCK as LOCK_NAME
 from sim2real.experiment.runner.rundir import RunDirInUse, hold_run_dir
@@ -37,10 +37,11 @@ def finished_run(train_cli, tmp_path) -> Path:
 # ------------------------------------------------------------------------------------- the lock
 def test_a_second_process_is_refused_and_a_killed_holder_leaves_no_stale_lock(run_train, tmp_path) -> None:
     run_dir = tmp_path / "run"
-    first = start_train([*DQN, "train.episodes=8"], run_dir, tmp_path)
+    # frozen in the third episode, holding the lock however long the others take
+    first = start_train_signalled([*DQN, "train.episodes=8"], run_dir, tmp_path, after_step_rows=25,
+                                  signum=signal.SIGSTOP)  # fmt: skip
     try:
-        wait_for_rows(run_dir / "episodes.csv", 3, first)  # in the loop, holding the lock
-        first.send_signal(signal.SIGSTOP)  # frozen mid-run: the lock stays held however long the others take
+        wait_until_stopped(first)
         second = run_train([f"resume={run_dir}"], timeout=60)
         again = run_train([*DQN, "train.episodes=5", f"hydra.run.dir={run_dir}"], timeout=60)
     finally:

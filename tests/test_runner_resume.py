@@ -3,7 +3,7 @@
 import subprocess
 
 import pandas as pd
-from support.cli import kill_mid_episode, start_train
+from support.cli import killed_train, start_train
 
 TIMED = ["compute_s", "wall_s"]  # measured clocks: the only columns that differ between two runs
 ARGS = ["algo=dqn", "algo.hidden_sizes=[32,32]", "backend=twin", "seed=7", "train.episodes=12", "eval.episodes=3"]
@@ -21,11 +21,9 @@ def start(run_dir, cwd) -> subprocess.Popen:
 def test_sigkill_mid_episode_then_resume_gives_the_uninterrupted_rows(train_cli, tmp_path):
     reference_dir, run_dir = tmp_path / "reference", tmp_path / "run"
     reference = start(reference_dir, tmp_path)  # the same seed, never interrupted, running alongside
-    process = start(run_dir, tmp_path)
-    rows = kill_mid_episode(run_dir / "steps.csv", process, lines=1 + 4 * 10 + 3)  # at least 4 episodes and 3 steps
-    assert len(pd.read_csv(run_dir / "episodes.csv")) < 15, "the run ended before it was killed"
-    assert len(pd.read_csv(run_dir / "steps.csv")) == rows and rows % 10 != 0  # a partial episode on disk
+    assert killed_train(ARGS, run_dir, tmp_path, after_step_rows=4 * 10 + 3) == 43  # 3 steps into the fifth episode
     finished = len(pd.read_csv(run_dir / "episodes.csv"))
+    assert finished == 4 and len(pd.read_csv(run_dir / "steps.csv")) == 43  # a partial episode on disk
     assert train_cli([f"resume={run_dir}"]) == 0  # in this process: quicker, same code path
     _, err = reference.communicate(timeout=120)
     assert reference.returncode == 0, err

@@ -38,19 +38,44 @@ def wait_for_rows(path: Path, lines: int, process: subprocess.Popen, timeout: fl
     pytest.fail(f"{path} did not reach {lines} lines in {timeout} s")
 
 
-def kill_mid_episode(path: Path, process: subprocess.Popen, *, lines: int, episode_steps: int = 10) -> int:
-    """SIGKILL ``process`` once ``path`` (a steps CSV) has at least ``lines`` lines and ends inside an episode.
+def start_train_signalled(
+    args: list[str], run_dir: Path, cwd: Path, *, after_step_rows: int, signum: signal.Signals
+) -> subprocess.Popen:
+    """``sim2real-train ARGS`` in the background, sending itself ``signum`` right after writing its
+    ``after_step_rows``-th steps.csv row: a kill or a freeze at a chosen point, whatever the machine's speed."""
+    code = (
+        "import itertools, os\n"
+        "from sim2real.experiment.runformat.tables import CsvTable\n"
+        "write, step_rows = CsvTable.write, itertools.count(1)\n"
+        "def write_then_signal(table, row):\n"
+        "    write(table, row)\n"
+        f"    if table.path.name == 'steps.csv' and next(step_rows) == {after_step_rows}:\n"
+        f"        os.kill(os.getpid(), {int(signum)})\n"
+        "CsvTable.write = write_then_signal\n"
+        "from sim2real.apps.train import main; main()\n"
+    )
+    return subprocess.Popen(
+        [sys.executable, "-c", code, *args, f"hydra.run.dir={run_dir}"],
+        cwd=cwd, env=subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
 
-    The process is frozen (SIGSTOP) before its file is counted, so the count is what the kill leaves on disk; a count
-    that falls on an episode's end lets it run on to the next row. Returns the rows on disk (header excluded).
-    """
-    wait_for_rows(path, lines, process)
-    while True:
-        process.send_signal(signal.SIGSTOP)
-        rows = path.read_text().count("\n") - 1
-        if rows % episode_steps != 0:
-            process.send_signal(signal.SIGKILL)
-            process.communicate(timeout=30)
-            return rows
-        process.send_signal(signal.SIGCONT)
-        wait_for_rows(path, rows + 2, process)
+
+def killed_train(args: list[str], run_dir: Path, cwd: Path, *, after_step_rows: int) -> int:
+    """``sim2real-train ARGS`` SIGKILLed right after its ``after_step_rows``-th steps.csv row (see
+    :func:`start_train_signalled`), waited for. Returns the rows on disk (header excluded)."""
+    process = start_train_signalled(args, run_dir, cwd, after_step_rows=after_step_rows, signum=signal.SIGKILL)
+    _, err = process.communicate(timeout=240)
+    assert process.returncode == -signal.SIGKILL, err[-3000:]  # killed there, not finished or failed
+    return (run_dir / "steps.csv").read_text().count("\n") - 1
+
+
+def wait_until_stopped(process: subprocess.Popen, timeout: float = 120) -> None:
+    """Wait until ``process`` is stopped (SIGSTOP); fail if it ends first or after ``timeout`` seconds."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        pid, status = os.waitpid(process.pid, os.WUNTRACED | os.WNOHANG)
+        if pid and os.WIFSTOPPED(status):
+            return
+        assert not pid, f"the process ended (wait status {status}) before it stopped"
+        time.sleep(0.01)
+    pytest.fail(f"the process did not stop in {timeout} s")
