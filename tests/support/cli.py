@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-TRAIN = [sys.executable, "-c", "from sim2real.apps.train import main; main()"]
+TRAIN_CODE = "from sim2real.apps.train import main; main()\n"  #: what the ``sim2real-train`` entry point runs
+TRAIN = [sys.executable, "-c", TRAIN_CODE]
 
 
 def subprocess_env() -> dict[str, str]:
@@ -19,10 +20,11 @@ def subprocess_env() -> dict[str, str]:
     return {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONUNBUFFERED": "1"}
 
 
-def start_train(args: list[str], run_dir: Path, cwd: Path) -> subprocess.Popen:
-    """``sim2real-train ARGS`` writing into ``run_dir``, started in the background."""
+def start_train(args: list[str], run_dir: Path, cwd: Path, *, prelude: str = "") -> subprocess.Popen:
+    """``sim2real-train ARGS`` writing into ``run_dir``, started in the background; ``prelude``: Python code run in
+    the process before it (a test's patch)."""
     return subprocess.Popen(
-        [*TRAIN, *args, f"hydra.run.dir={run_dir}"],
+        [sys.executable, "-c", prelude + TRAIN_CODE, *args, f"hydra.run.dir={run_dir}"],
         cwd=cwd, env=subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
 
@@ -43,7 +45,7 @@ def start_train_signalled(
 ) -> subprocess.Popen:
     """``sim2real-train ARGS`` in the background, sending itself ``signum`` right after writing its
     ``after_step_rows``-th steps.csv row: a kill or a freeze at a chosen point, whatever the machine's speed."""
-    code = (
+    prelude = (
         "import itertools, os\n"
         "from sim2real.experiment.runformat.tables import CsvTable\n"
         "write, step_rows = CsvTable.write, itertools.count(1)\n"
@@ -52,12 +54,8 @@ def start_train_signalled(
         f"    if table.path.name == 'steps.csv' and next(step_rows) == {after_step_rows}:\n"
         f"        os.kill(os.getpid(), {int(signum)})\n"
         "CsvTable.write = write_then_signal\n"
-        "from sim2real.apps.train import main; main()\n"
     )
-    return subprocess.Popen(
-        [sys.executable, "-c", code, *args, f"hydra.run.dir={run_dir}"],
-        cwd=cwd, env=subprocess_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+    return start_train(args, run_dir, cwd, prelude=prelude)
 
 
 def killed_train(args: list[str], run_dir: Path, cwd: Path, *, after_step_rows: int) -> int:
